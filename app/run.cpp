@@ -21,14 +21,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string hms(double s) {
-  if (!std::isfinite(s) || s < 0) return "--:--:--";
-  const long t = std::lround(s);
-  char b[32];
-  std::snprintf(b, sizeof b, "%02ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
-  return b;
-}
-
 void write_snapshot(RunWriter& w, int index, Simulation& sim) {
   const Solver& s = *sim.solver;
   const auto& st = s.state();
@@ -82,6 +74,14 @@ void write_events(RunWriter& w, const Solver& s) {
 }
 
 }  // namespace
+
+std::string hms(double s) {
+  if (!std::isfinite(s) || s < 0) return "--:--:--";
+  const long t = std::lround(s);
+  char b[32];
+  std::snprintf(b, sizeof b, "%02ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
+  return b;
+}
 
 int run_command(const RunCommand& cmd) {
   std::optional<Simulation> loaded;

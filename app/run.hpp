@@ -16,6 +16,9 @@ struct RunCommand {
 // Returns the process exit status (app/simulation.hpp, ExitStatus).
 int run_command(const RunCommand& cmd);
 
+// Seconds as HH:MM:SS ("--:--:--" if unknown): the progress lines of fvpm run and fvpm study.
+std::string hms(double seconds);
+
 // `fvpm bench`: Taylor-Green throughput at the given resolutions.
 int bench_command(const std::vector<int>& sizes, int steps, const std::string& correction);
 

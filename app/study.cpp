@@ -1,5 +1,7 @@
 #include "app/study.hpp"
 
+#include "app/run.hpp"
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>

@@ -1,5 +1,7 @@
 #include "app/study_runner.hpp"
 
+#include "app/run.hpp"
+
 #include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -33,14 +35,6 @@ const char* outcome_word(const ProcessOutcome& o) {
 }
 
 }  // namespace
-
-std::string hms(double s) {
-  if (!std::isfinite(s) || s < 0) return "--:--:--";
-  const long t = std::lround(s);
-  char b[32];
-  std::snprintf(b, sizeof b, "%02ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
-  return b;
-}
 
 std::string self_executable() {
   std::error_code ec;

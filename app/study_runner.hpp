@@ -27,6 +27,5 @@ std::vector<ProcessOutcome> run_processes(const std::vector<ProcessJob>& jobs, i
 // Path of the running executable (/proc/self/exe).
 std::string self_executable();
 
-std::string hms(double seconds);
 
 }  // namespace fvpm

@@ -45,19 +45,7 @@ class HydrostaticTank final : public Case {
     d.closed = true;
     return d;
   }
-  InitialState initial_state() const override {
-    const std::vector<Vec2> pts = fill_block({0.0, 0.0, W_, H_}, dx_);
-    InitialState s;
-    s.x.resize(2, static_cast<int>(pts.size()));
-    s.p.resize(s.x.cols());
-    const Tait e = eos();
-    for (std::size_t k = 0; k < pts.size(); ++k) {
-      s.x.col(static_cast<int>(k)) = pts[k];
-      s.p[static_cast<int>(k)] = hydrostatic_pressure(e, g_, H_, pts[k].y());
-    }
-    s.u = Points::Zero(2, s.x.cols());
-    return s;
-  }
+  InitialState initial_state() const override { return hydrostatic_block({0.0, 0.0, W_, H_}, dx_, eos(), g_); }
   Tait eos() const override { return Tait{rho0_, U_ / mach_, 7, pbg_}; }
   double viscosity() const override { return re_ > 0.0 ? rho0_ * U_ * H_ / re_ : 0.0; }
   double dx() const override { return dx_; }

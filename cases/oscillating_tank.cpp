@@ -61,18 +61,9 @@ class OscillatingTank final : public Case {
     return d;
   }
   InitialState initial_state() const override {
-    const std::vector<Vec2> pts = fill_block({0.0, 0.0, L_, D_}, dx_);
-    InitialState s;
-    s.x.resize(2, static_cast<int>(pts.size()));
-    s.p.resize(s.x.cols());
-    s.u = Points::Zero(2, s.x.cols());
-    const Tait e = eos();
-    for (std::size_t k = 0; k < pts.size(); ++k) {
-      const int i = static_cast<int>(k);
-      s.x.col(i) = pts[k];
-      s.p[i] = hydrostatic_pressure(e, g0_, D_, pts[k].y());
-      if (periodic_start_) s.u(1, i) = acoustic_velocity(pts[k].y(), 0.0);
-    }
+    InitialState s = hydrostatic_block({0.0, 0.0, L_, D_}, dx_, eos(), g0_);
+    if (periodic_start_)
+      for (int i = 0; i < s.x.cols(); ++i) s.u(1, i) = acoustic_velocity(s.x(1, i), 0.0);
     return s;
   }
   Tait eos() const override { return Tait{rho0_, U_ / mach_, 7, 0.0}; }

@@ -30,4 +30,18 @@ double hydrostatic_pressure(const Tait& eos, double g, double surface, double y)
   return eos.p_background + B * (std::pow(q, gam / (gam - 1.0)) - 1.0);
 }
 
+InitialState hydrostatic_block(const Box& block, double dx, const Tait& eos, double g) {
+  const std::vector<Vec2> pts = fill_block(block, dx);
+  InitialState s;
+  const int n = static_cast<int>(pts.size());
+  s.x.resize(2, n);
+  s.p.resize(n);
+  for (int i = 0; i < n; ++i) {
+    s.x.col(i) = pts[i];
+    s.p[i] = hydrostatic_pressure(eos, g, block.y1, pts[i].y());
+  }
+  s.u = Points::Zero(2, n);
+  return s;
+}
+
 }  // namespace fvpm

@@ -11,6 +11,7 @@
 
 #include <vector>
 
+#include "solver/case.hpp"
 #include "solver/domain.hpp"
 #include "solver/eos.hpp"
 #include "solver/types.hpp"
@@ -34,5 +35,9 @@ std::vector<Vec2> fill_block(const Box& block, double dx);
 //   p - p_bg = B [ (1 + (gamma-1)/gamma rho0 g (surface - y) / B)^(gamma/(gamma-1)) - 1 ].
 // The density follows from the inverse Tait law (the solver applies it to the initial pressure).
 double hydrostatic_pressure(const Tait& eos, double g, double surface, double y);
+
+// Liquid at rest filling `block` on the lattice (fill_block), with the hydrostatic pressure above
+// and the free surface at the block's top (the nominal surface, half a spacing above the top row).
+InitialState hydrostatic_block(const Box& block, double dx, const Tait& eos, double g);
 
 }  // namespace fvpm
