@@ -131,7 +131,14 @@ void write_metrics_json(const StudyResults& R, const std::vector<ReferenceProfil
         o << (m ? ", " : "") << js((*l.list)[m]) << ": " << jn(r.value((*l.list)[m], l.r));
       o << "}";
     }
-    o << "}";
+    o << ",\n     \"compare\": {";
+    bool first = true;
+    for (const auto& [k, v] : r.compare) o << (first ? "" : ", ") << js(k) << ": " << jn(v), first = false;
+    o << "}, \"compare_scale\": {";
+    first = true;
+    for (const auto& [k, v] : r.compare_scale)
+      o << (first ? "" : ", ") << js(k) << ": " << jarr(std::vector<double>{v.first, v.second}), first = false;
+    o << "}, \"compare_error\": " << js(r.compare_error) << "}";
   }
   o << "\n  ],\n  \"convergence\": {\"resolution\": " << js(s.convergence.resolution)
     << ", \"errors\": " << jarr(s.convergence.errors) << ", \"reference_slopes\": " << jarr(s.convergence.reference_slopes)
@@ -145,7 +152,18 @@ void write_metrics_json(const StudyResults& R, const std::vector<ReferenceProfil
       << ", \"r2\": " << (c.ok ? jn(c.fit.r2) : "null") << ", \"pairwise\": " << jarr(c.fit.pairwise)
       << ", \"note\": " << js(c.note) << "}";
   }
-  o << "]},\n  \"checks\": [";
+  o << "]},\n  \"comparisons\": [";
+  for (std::size_t k = 0; k < s.comparisons.size(); ++k) {
+    const auto& c = s.comparisons[k];
+    o << (k ? "," : "") << "\n    {\"name\": " << js(c.name) << ", \"series\": " << js(c.series)
+      << ", \"reference\": " << js(c.reference) << ", \"time_column\": " << js(c.time_column)
+      << ", \"value_column\": " << js(c.value_column) << ", \"band\": "
+      << (c.band_low.empty() ? std::string("null") : jarr(std::vector<std::string>{c.band_low, c.band_high}))
+      << ", \"time_unit\": " << js(c.time_unit) << ", \"value_unit\": " << js(c.value_unit)
+      << ", \"window\": " << jarr(std::vector<double>{c.t0, c.t1}) << ", \"arrival\": " << (c.arrival ? jn(*c.arrival) : "null")
+      << ", \"label\": " << js(c.label) << "}";
+  }
+  o << "],\n  \"checks\": [";
   for (std::size_t k = 0; k < R.checks.size(); ++k) {
     const auto& c = R.checks[k];
     o << (k ? "," : "") << "\n    {\"check\": " << js(c.check) << ", \"subject\": " << js(c.subject)
@@ -196,6 +214,23 @@ void write_csv_tables(const StudyResults& R, const std::string& dir) {
           << "," << cn(g.values[k]) << "," << (g.ok ? cn(g.fit.order) : "") << "," << (g.ok ? cn(g.fit.r2) : "")
           << "," << (g.ok && k > 0 ? cn(g.fit.pairwise[k - 1]) : "") << "\n";
     save(dir + "/convergence.csv", c.str());
+  }
+
+  if (!s.comparisons.empty()) {
+    std::ostringstream c;
+    c << "comparison,series,reference,run";
+    for (const auto& f : compare_fields()) c << "," << f;
+    c << "\n";
+    for (const auto& cmp : s.comparisons)
+      for (const auto& r : R.runs) {
+        c << cf(cmp.name) << "," << cf(cmp.series) << "," << cf(cmp.reference_given) << "," << cf(r.run.name);
+        for (const auto& f : compare_fields()) {
+          const auto it = r.compare.find(cmp.name + "." + f);
+          c << "," << (it == r.compare.end() ? "" : cn(it->second));
+        }
+        c << "\n";
+      }
+    save(dir + "/comparisons.csv", c.str());
   }
 
   std::ostringstream k;
@@ -307,6 +342,48 @@ void write_report(const StudyResults& R, const std::vector<StudyFigure>& figures
     }
   }
 
+  if (!s.comparisons.empty()) {
+    o << "\n## Comparison with reference data\n\nEach run's history is taken to the reference's units and the "
+         "reference is interpolated linearly at the run's outputs inside the window (the requested window clipped "
+         "to both histories; `verification/series_compare.hpp`). rms and max are of run − reference; the peak is "
+         "the largest value in the window. A failed run is compared over the part it covers.\n";
+    for (const auto& c : s.comparisons) {
+      o << "\n### " << c.name << ": `" << c.series << "` against " << md(c.label) << "\n\nReference `"
+        << c.reference_given << "`, column `" << c.value_column << "`"
+        << (c.band_low.empty() ? std::string() : ", band `" + c.band_low + "` – `" + c.band_high + "`")
+        << "; time unit " << c.time_unit << ", value unit " << c.value_unit << "; window ["
+        << fmt(c.t0) << ", " << fmt(c.t1) << "].\n\n| run | status | window | outputs | rms | max | peak | at | "
+                                              "reference peak | at | peak ratio |";
+      const bool band = !c.band_low.empty();
+      if (band) o << " inside band |";
+      if (c.arrival) o << " arrival (≥ " << fmt(*c.arrival) << ") | reference arrival |";
+      o << "\n|---|---|---|---|---|---|---|---|---|---|---|" << (band ? "---|" : "") << (c.arrival ? "---|---|" : "")
+        << "\n";
+      for (const auto& r : R.runs) {
+        auto v = [&](const char* f) {
+          const auto it = r.compare.find(c.name + "." + f);
+          return it == r.compare.end() ? NAN : it->second;
+        };
+        const double s0 = v("samples");
+        o << "| " << r.run.name << " | " << status_cell(r) << " | ";
+        if (s0 > 0) {
+          // The window compared (reference units): the requested one clipped to both histories.
+          o << "[" << fmt(v("t_begin")) << ", " << fmt(v("t_end")) << "]";
+        } else {
+          o << "—";
+        }
+        o << " | " << fmt(s0, "%.0f") << " | " << fmt(v("rms")) << " | " << fmt(v("max")) << " | " << fmt(v("peak"))
+          << " | " << fmt(v("peak_time")) << " | " << fmt(v("ref_peak")) << " | " << fmt(v("ref_peak_time")) << " | "
+          << fmt(v("peak_ratio"), "%.3f") << " |";
+        if (band) o << " " << fmt(100.0 * v("band_fraction"), "%.1f %%") << " |";
+        if (c.arrival) o << " " << fmt(v("arrival")) << " | " << fmt(v("ref_arrival")) << " |";
+        o << "\n";
+      }
+      for (const auto& r : R.runs)
+        if (!r.compare_error.empty()) o << "\n- `" << r.run.name << "`: " << md(r.compare_error) << "\n";
+    }
+  }
+
   o << "\n## Tolerance checks\n\n";
   if (R.checks.empty()) {
     o << "No checks in this study.\n";
@@ -325,6 +402,7 @@ void write_report(const StudyResults& R, const std::vector<StudyFigure>& figures
   const std::pair<const char*, const char*> sections[] = {{"convergence", "Convergence"},
                                                           {"histories", "Uniformity and correction histories"},
                                                           {"profiles", "Centre-line profiles"},
+                                                          {"comparisons", "Comparison with reference data"},
                                                           {"fields", "Final particle fields"},
                                                           {"other", "Other"}};
   for (const auto& [key, title] : sections) {
@@ -341,6 +419,7 @@ void write_report(const StudyResults& R, const std::vector<StudyFigure>& figures
   o << "## Files\n\n- [metrics.json](metrics.json): every number of this report\n- [runs.csv](runs.csv): the "
        "runs table\n";
   if (s.convergence.enabled) o << "- [convergence.csv](convergence.csv): errors and orders\n";
+  if (!s.comparisons.empty()) o << "- [comparisons.csv](comparisons.csv): the comparisons with reference data\n";
   o << "- [checks.csv](checks.csv): the tolerance checks\n- `runs/NAME.h5`, `runs/NAME.log`: each run's output and "
        "log\n";
   save(path, o.str());

@@ -8,6 +8,8 @@
 #include <stdexcept>
 
 #include "app/run_file.hpp"
+#include "verification/reference_data.hpp"
+#include "verification/series_compare.hpp"
 #include "verification/tolerances.hpp"
 
 namespace fs = std::filesystem;
@@ -30,7 +32,8 @@ std::set<std::string> needed_series(const StudySpec& s) {
                         &s.convergence.errors})
     n.insert(l->begin(), l->end());
   for (const auto& c : s.checks)
-    if (!c.metric.empty()) n.insert(c.metric);
+    if (!c.metric.empty() && c.quantity != "compare") n.insert(c.metric);
+  for (const auto& c : s.comparisons) n.insert(c.series);
   return n;
 }
 
@@ -43,6 +46,71 @@ bool matches(const std::vector<std::pair<std::string, std::vector<std::string>>>
     if (std::find(accepted.begin(), accepted.end(), have) == accepted.end()) return false;
   }
   return true;
+}
+
+// Factors taking the run's solver time and series values to the reference's units.
+std::pair<double, double> comparison_scale(const StudyComparison& c, const RunFile& f) {
+  const double L = f.number_or("reference_length", NAN), g = f.number_or("gravity", NAN),
+               rho = f.number_or("density", NAN);
+  double ft = 1.0, fv = 1.0;
+  if (c.time_unit == "case") ft = 1.0 / f.number_or("time_scale", 1.0);
+  else if (c.time_unit == "sqrt(L/g)") ft = std::sqrt(g / L);
+  else if (c.time_unit == "sqrt(L/(2g))") ft = std::sqrt(2.0 * g / L);
+  if (c.value_unit == "L") fv = 1.0 / L;
+  else if (c.value_unit == "rho g L") fv = 1.0 / (rho * g * L);
+  return {ft, fv};
+}
+
+void compare_run(const StudySpec& spec, const RunFile& f, RunResult& r) {
+  for (const auto& c : spec.comparisons) {
+    for (const auto& field : compare_fields()) r.compare[c.name + "." + field] = NAN;
+    const auto [ft, fv] = comparison_scale(c, f);
+    r.compare_scale[c.name] = {ft, fv};
+    const auto ts = r.series.find("time"), vs = r.series.find(c.series);
+    if (ts == r.series.end() || vs == r.series.end() || ts->second.size() < 2) continue;
+    try {
+      if (!std::isfinite(ft) || !std::isfinite(fv))
+        throw std::runtime_error("the run has no reference_length/gravity/density for the units '" + c.time_unit +
+                                 "', '" + c.value_unit + "'");
+      TimeSeries sim{ts->second, vs->second, r.run.name + ": " + c.series};
+      for (auto& t : sim.t) t *= ft;
+      for (auto& v : sim.v) v *= fv;
+      const CsvTable tab = read_csv(c.reference);
+      const TimeSeries ref{tab.column(c.time_column), tab.column(c.value_column), c.reference + ": " + c.value_column};
+      SeriesComparison m;
+      if (!c.band_low.empty()) {
+        const TimeSeries lo{ref.t, tab.column(c.band_low), c.reference + ": " + c.band_low};
+        const TimeSeries hi{ref.t, tab.column(c.band_high), c.reference + ": " + c.band_high};
+        m = compare_series(sim, ref, c.t0, c.t1, lo, hi);
+      } else {
+        m = compare_series(sim, ref, c.t0, c.t1);
+      }
+      auto put = [&](const char* field, double v) { r.compare[c.name + "." + field] = v; };
+      // Covered: the run's last output is at (or beyond) the end of the window that both the request
+      // and the reference allow, so a failed run's comparison over that window is complete.
+      r.compare_covers[c.name] = m.samples > 0 && sim.t.back() >= std::min(c.t1, ref.t.back()) - 1e-9 * std::abs(ref.t.back());
+      put("t_begin", m.samples > 0 ? m.t_begin : NAN);
+      put("t_end", m.samples > 0 ? m.t_end : NAN);
+      put("rms", m.rms);
+      put("max", m.max);
+      put("peak", m.peak);
+      put("peak_time", m.peak_time);
+      put("ref_peak", m.ref_peak);
+      put("ref_peak_time", m.ref_peak_time);
+      put("peak_ratio", m.peak / m.ref_peak);
+      put("peak_delay", m.peak_time - m.ref_peak_time);
+      put("band_fraction", m.band_fraction);
+      put("samples", m.samples);
+      if (c.arrival) {
+        const double a = arrival_time(sim, *c.arrival), ra = arrival_time(ref, *c.arrival);
+        put("arrival", a);
+        put("ref_arrival", ra);
+        put("arrival_delay", a - ra);
+      }
+    } catch (const std::exception& e) {
+      r.compare_error += (r.compare_error.empty() ? "" : "; ") + ("[[compare]] " + c.name + ": " + e.what());
+    }
+  }
 }
 
 }  // namespace
@@ -93,6 +161,7 @@ RunResult collect_run(const StudySpec& spec, const StudyRun& run, const std::str
       const auto it = f.series.find(name);
       if (it != f.series.end()) r.series[name] = it->second;
     }
+    compare_run(spec, f, r);
   }
   const std::string st = have_file ? f.text_or("status", "") : "";
   if (!spawn_error.empty()) {
@@ -206,6 +275,21 @@ std::vector<CheckResult> evaluate_checks(const StudySpec& spec, const std::vecto
         r.value = run.status == "failed" ? run.failure_time : NAN;
         r.display = run.status == "failed" ? fmt(r.value) : run.status;
         r.pass = run.status == "failed" && band.contains(r.value);
+      } else if (c.quantity == "compare") {
+        const auto it = run.compare.find(c.metric);
+        r.value = it == run.compare.end() ? NAN : it->second;
+        r.display = fmt(r.value);
+        // A run that failed after the end of the compared window still has a complete comparison.
+        const std::string cmp = c.metric.substr(0, c.metric.rfind('.'));
+        const auto cov = run.compare_covers.find(cmp);
+        const bool covered = cov != run.compare_covers.end() && cov->second;
+        r.pass = (run.status == "completed" || (run.status == "failed" && covered)) && band.contains(r.value);
+        if (std::isnan(r.value))
+          r.note = !run.compare_error.empty() ? run.compare_error : "no overlap with the reference";
+        else if (run.status == "failed")
+          r.note = "run failed at t = " + fmt(run.failure_time) + (covered ? ", after the compared window" : ", inside the compared window");
+        else if (run.status != "completed")
+          r.note = "run " + run.status;
       } else if (c.quantity == "wall_time") {
         r.value = run.wall_time;
         r.display = fmt(r.value, "%.1f s");

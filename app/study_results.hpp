@@ -25,6 +25,12 @@ struct RunResult {
   bool has_profiles = false;
   std::string case_type, correction_type, case_text;
   std::map<std::string, std::vector<double>> series;  // the /series/ the study uses
+  // [[compare]] results, "<comparison>.<field>" -> value (NaN where undefined), and per comparison
+  // the factors that take the run's time and values to the reference's units.
+  std::map<std::string, double> compare;
+  std::map<std::string, std::pair<double, double>> compare_scale;
+  std::map<std::string, bool> compare_covers;  // the run's outputs reach the end of the requested window
+  std::string compare_error;  // why a comparison could not be made (empty if none)
 
   double value(const std::string& metric, Reduction r) const;  // NaN if absent
 };

@@ -10,6 +10,8 @@
 
 #include "app/simulation.hpp"
 #include "solver/config.hpp"
+#include "verification/reference_data.hpp"
+#include "verification/series_compare.hpp"
 #include "verification/series_stats.hpp"
 #include "verification/toml_file.hpp"
 #include "verification/tolerances.hpp"
@@ -21,7 +23,9 @@ namespace fvpm {
 namespace {
 
 const std::vector<std::string> kQuantities = {"final", "max", "min", "mean", "order", "status", "failure_time",
-                                              "wall_time"};
+                                              "wall_time", "compare"};
+const std::vector<std::string> kTimeUnits = {"solver", "case", "sqrt(L/g)", "sqrt(L/(2g))"};
+const std::vector<std::string> kValueUnits = {"1", "L", "rho g L"};
 
 std::string join(const std::vector<std::string>& v, const char* sep = ", ") {
   std::string s;
@@ -187,7 +191,7 @@ StudyCheck parse_check(const std::string& file, const toml::table& t, const std:
   c.quantity = r.string("quantity");
   if (std::find(kQuantities.begin(), kQuantities.end(), c.quantity) == kQuantities.end())
     r.fail("quantity", "unknown value '" + c.quantity + "' (expected one of: " + join(kQuantities) + ")");
-  const bool needs_metric = parse_reduction(c.quantity) || c.quantity == "order";
+  const bool needs_metric = parse_reduction(c.quantity) || c.quantity == "order" || c.quantity == "compare";
   c.metric = r.string("metric", "");
   if (needs_metric && c.metric.empty()) r.fail("metric", "missing required key (quantity '" + c.quantity + "')");
   if (!needs_metric && !c.metric.empty()) r.fail("metric", "not used with quantity '" + c.quantity + "'");
@@ -196,6 +200,24 @@ StudyCheck parse_check(const std::string& file, const toml::table& t, const std:
     const auto& e = spec.convergence.errors;
     if (std::find(e.begin(), e.end(), c.metric) == e.end())
       r.fail("metric", "'" + c.metric + "' is not one of convergence.errors (" + join(e) + ")");
+  }
+  if (c.quantity == "compare") {
+    const auto dot = c.metric.rfind('.');
+    const std::string cmp = dot == std::string::npos ? "" : c.metric.substr(0, dot);
+    const std::string field = dot == std::string::npos ? "" : c.metric.substr(dot + 1);
+    const auto it = std::find_if(spec.comparisons.begin(), spec.comparisons.end(),
+                                 [&](const StudyComparison& x) { return x.name == cmp; });
+    if (it == spec.comparisons.end()) {
+      std::vector<std::string> names;
+      for (const auto& x : spec.comparisons) names.push_back(x.name);
+      r.fail("metric", "expected \"<comparison>.<field>\" with a [[compare]] name (" +
+                           (names.empty() ? std::string("there are none") : join(names)) + "), got '" + c.metric + "'");
+    }
+    const auto& f = compare_fields();
+    if (std::find(f.begin(), f.end(), field) == f.end())
+      r.fail("metric", "unknown field '" + field + "' (expected one of: " + join(f) + ")");
+    if (field.find("arrival") != std::string::npos && !it->arrival)
+      r.fail("metric", "'" + field + "' needs an arrival threshold in [[compare]] '" + cmp + "'");
   }
   c.expect = r.string("expect", "");
   if (c.quantity == "status") {
@@ -257,7 +279,76 @@ StudyCheck parse_check(const std::string& file, const toml::table& t, const std:
   return c;
 }
 
+StudyComparison parse_comparison(const std::string& file, const toml::table& t, const std::string& prefix,
+                                 const fs::path& dir) {
+  Reader r(file, t, prefix);
+  StudyComparison c;
+  c.name = r.string("name");
+  if (c.name.empty() || safe_name(c.name) != c.name || c.name.find('.') != std::string::npos)
+    r.fail("name", "'" + c.name + "' is not a plain name (letters, digits, '-', '_')");
+  c.series = r.string("series");
+  c.reference_given = r.string("reference");
+  // Absolute: the figure script reads it from metrics.json, from another working directory.
+  c.reference = fs::absolute(dir / c.reference_given).lexically_normal().string();
+  c.time_column = r.string("time_column");
+  c.value_column = r.string("value_column");
+  const std::vector<std::string> band = r.strings("band");
+  if (!band.empty() && band.size() != 2) r.fail("band", "expected two column names [lower, upper]");
+  if (band.size() == 2) c.band_low = band[0], c.band_high = band[1];
+  c.time_unit = r.string("time_unit", "case");
+  if (std::find(kTimeUnits.begin(), kTimeUnits.end(), c.time_unit) == kTimeUnits.end())
+    r.fail("time_unit", "unknown value '" + c.time_unit + "' (expected one of: " + join(kTimeUnits) + ")");
+  c.value_unit = r.string("value_unit", "1");
+  if (std::find(kValueUnits.begin(), kValueUnits.end(), c.value_unit) == kValueUnits.end())
+    r.fail("value_unit", "unknown value '" + c.value_unit + "' (expected one of: " + join(kValueUnits) + ")");
+  if (const toml::node* n = r.get("window")) {
+    const toml::array* a = n->as_array();
+    std::vector<double> w;
+    if (a)
+      for (const auto& e : *a) {
+        if (e.is_integer()) w.push_back(double(e.as_integer()->get()));
+        else if (e.is_floating_point()) w.push_back(e.as_floating_point()->get());
+      }
+    if (!a || a->size() != 2 || w.size() != 2 || !(w[0] < w[1]))
+      r.fail("window", "expected [t0, t1] with t0 < t1 (reference time units)");
+    c.t0 = w[0];
+    c.t1 = w[1];
+  }
+  c.arrival = r.number("arrival");
+  c.label = r.string("label", c.value_column);
+  r.check_all_used("name, series, reference, time_column, value_column, band, time_unit, value_unit, window, "
+                   "arrival, label");
+  // The reference must load and have the columns now, not after the runs.
+  CsvTable tab;
+  try {
+    tab = read_csv(c.reference);
+  } catch (const std::exception& e) {
+    r.fail("reference", e.what());
+  }
+  for (const auto& [key, col] : {std::pair<std::string, std::string>{"time_column", c.time_column},
+                                 {"value_column", c.value_column}, {"band", c.band_low}, {"band", c.band_high}}) {
+    if (col.empty()) continue;
+    if (!tab.data.count(col)) r.fail(key, "no column '" + col + "' in " + c.reference + " (columns: " + join(tab.columns) + ")");
+  }
+  try {
+    const TimeSeries ts{tab.column(c.time_column), tab.column(c.value_column), c.reference + ": " + c.value_column};
+    arrival_time(ts, 0.0);  // validates the times (strictly increasing, finite)
+  } catch (const std::exception& e) {
+    r.fail("reference", e.what());
+  }
+  return c;
+}
+
 }  // namespace
+
+const std::vector<std::string>& compare_fields() {
+  static const std::vector<std::string> f = {"t_begin",    "t_end",
+                                             "rms",        "max",           "peak",          "peak_time",
+                                             "ref_peak",   "ref_peak_time", "peak_ratio",    "peak_delay",
+                                             "band_fraction", "samples",    "arrival",       "ref_arrival",
+                                             "arrival_delay"};
+  return f;
+}
 
 std::string StudyRun::param(const std::string& key) const {
   for (const auto& [k, v] : params)
@@ -415,13 +506,25 @@ StudySpec parse_study_file(const std::string& path) {
     r.check_all_used("errors, resolution, reference_slopes");
   }
 
+  if (const toml::node* n = top.get("compare")) {
+    const toml::array* a = n->as_array();
+    if (!a || !a->is_array_of_tables()) top.fail("compare", "expected an array of tables ([[compare]])");
+    for (std::size_t k = 0; k < a->size(); ++k) {
+      const std::string prefix = "compare." + std::to_string(k + 1);
+      StudyComparison c = parse_comparison(path, *a->get(k)->as_table(), prefix, dir);
+      for (const auto& o : spec.comparisons)
+        if (o.name == c.name) throw ConfigError(path, prefix + ".name", "'" + c.name + "' given twice");
+      spec.comparisons.push_back(std::move(c));
+    }
+  }
+
   if (const toml::node* n = top.get("checks")) {
     const toml::array* a = n->as_array();
     if (!a || !a->is_array_of_tables()) top.fail("checks", "expected an array of tables ([[checks]])");
     for (std::size_t k = 0; k < a->size(); ++k)
       spec.checks.push_back(parse_check(path, *a->get(k)->as_table(), "checks." + std::to_string(k + 1), spec));
   }
-  top.check_all_used("study, set, sweep, metrics, convergence, checks");
+  top.check_all_used("study, set, sweep, metrics, convergence, compare, checks");
   return spec;
 }
 
@@ -455,8 +558,10 @@ void validate_study_runs(const StudySpec& spec) {
   check(spec.mean_metrics, "metrics.mean");
   check(spec.histories, "metrics.histories");
   check(spec.convergence.errors, "convergence.errors");
+  for (std::size_t k = 0; k < spec.comparisons.size(); ++k)
+    check({spec.comparisons[k].series}, "compare." + std::to_string(k + 1) + ".series");
   for (std::size_t k = 0; k < spec.checks.size(); ++k)
-    if (!spec.checks[k].metric.empty()) check({spec.checks[k].metric}, "checks." + std::to_string(k + 1) + ".metric");
+    if (!spec.checks[k].metric.empty() && spec.checks[k].quantity != "compare") check({spec.checks[k].metric}, "checks." + std::to_string(k + 1) + ".metric");
 }
 
 }  // namespace fvpm

@@ -5,6 +5,7 @@
 // study file, the key and the reason. Case keys themselves are validated by validate_study_runs().
 #pragma once
 
+#include <cmath>
 #include <optional>
 #include <string>
 #include <utility>
@@ -21,13 +22,36 @@ struct SweepAxis {
 
 struct StudyCheck {
   std::string name;      // display name (default: generated from quantity and metric)
-  std::string quantity;  // final | max | min | mean | order | status | failure_time | wall_time
-  std::string metric;    // /series/ name for final/max/min/mean/order
+  std::string quantity;  // final | max | min | mean | order | status | failure_time | wall_time | compare
+  std::string metric;    // /series/ name for final/max/min/mean/order; "<comparison>.<field>" for compare
   std::vector<std::pair<std::string, std::vector<std::string>>> runs;  // sweep key -> accepted labels
   std::string band;      // tolerance band name (tolerances file), or empty with min/max inline
   std::optional<double> min, max;
   std::string expect;    // status checks: "completed" or "failed"
 };
+
+// A /series/ history against a reference CSV column ([[compare]]; verification/series_compare.hpp).
+// The run's history is scaled to the reference's units first: time by time_unit, values by
+// value_unit, with L, g, rho the run's root attributes reference_length, gravity, density.
+struct StudyComparison {
+  std::string name;         // unique; check metrics are "<name>.<field>" (kCompareFields)
+  std::string series;       // /series/ name
+  std::string reference;    // resolved CSV path
+  std::string reference_given;  // as written in the study file
+  std::string time_column, value_column;
+  std::string band_low, band_high;  // optional band curves (both or neither)
+  std::string time_unit = "case";   // solver | case | sqrt(L/g) | sqrt(L/(2g))
+  std::string value_unit = "1";     // 1 | L | rho g L
+  double t0 = -HUGE_VAL, t1 = HUGE_VAL;  // window, reference time units
+  std::optional<double> arrival;    // threshold (reference value units) for arrival times
+  std::string label;                // display name of the reference (default: the column)
+};
+
+// Fields of a comparison a check can use ("p2.band_fraction"): those of SeriesComparison (t_begin and
+// t_end NaN without overlap) plus
+// peak_ratio = peak / ref_peak, peak_delay = peak_time − ref_peak_time and, with an arrival
+// threshold, arrival, ref_arrival and arrival_delay = arrival − ref_arrival.
+const std::vector<std::string>& compare_fields();
 
 struct StudyConvergence {
   bool enabled = false;
@@ -53,6 +77,7 @@ struct StudySpec {
   std::vector<SweepAxis> sweep;                          // in file order; the last varies fastest
   std::vector<std::string> final_metrics, max_metrics, min_metrics, mean_metrics, histories;
   StudyConvergence convergence;
+  std::vector<StudyComparison> comparisons;
   std::vector<StudyCheck> checks;
 
   std::vector<StudyRun> runs() const;  // Cartesian product of the sweep

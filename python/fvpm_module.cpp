@@ -18,6 +18,7 @@
 #include "cases/registry.hpp"
 #include "methods/registry.hpp"
 #include "verification/error_norms.hpp"
+#include "verification/series_compare.hpp"
 
 namespace py = pybind11;
 
@@ -46,6 +47,11 @@ Simulation.from_string(text, name="string", overrides=[])
   last step, or refresh()); call refresh() first to get them at the current state.
 
 flow_errors(u, u_exact, p, p_exact, amplitude) -> {"L1", "L2", "Linf", "decay", "pressure_L2"}
+compare_series(t, v, ref_t, ref_v, t0=-inf, t1=inf, band_lo=None, band_hi=None)
+    -> {"t_begin", "t_end", "samples", "rms", "max", "peak", "peak_time", "ref_peak",
+        "ref_peak_time", "band_fraction"}: a simulated history against a reference one
+    (verification/series_compare.hpp); band_lo/band_hi are (t, v) pairs of the band's curves
+arrival_time(t, v, threshold) -> first time v reaches threshold (linear interpolation), NaN if never
 cases(), methods() -> names of the case types and transport velocity corrections
 run(case_file, overrides=[], out="", quiet=True) -> exit status of `fvpm run`
 open_run(path) -> h5py.File (read-only) of a run's output (schema in README.md)
@@ -243,6 +249,48 @@ PYBIND11_MODULE(fvpm, m) {
         py::arg("amplitude"),
         "Error norms of (N, 2) velocities and (N,) pressures against an exact field (verification/error_norms.hpp)"
         " -> {L1, L2, Linf, decay, pressure_L2}.");
+  m.def(
+      "compare_series",
+      [](std::vector<double> t, std::vector<double> v, std::vector<double> rt, std::vector<double> rv, double t0,
+         double t1, std::optional<std::pair<std::vector<double>, std::vector<double>>> lo,
+         std::optional<std::pair<std::vector<double>, std::vector<double>>> hi) {
+        const fvpm::TimeSeries sim{std::move(t), std::move(v), "simulated series"};
+        const fvpm::TimeSeries ref{std::move(rt), std::move(rv), "reference series"};
+        if (lo.has_value() != hi.has_value()) throw py::value_error("compare_series: give both band_lo and band_hi");
+        fvpm::SeriesComparison c;
+        if (lo) {
+          const fvpm::TimeSeries l{lo->first, lo->second, "band_lo"}, h{hi->first, hi->second, "band_hi"};
+          c = fvpm::compare_series(sim, ref, t0, t1, l, h);
+        } else {
+          c = fvpm::compare_series(sim, ref, t0, t1);
+        }
+        py::dict d;
+        d["t_begin"] = c.t_begin;
+        d["t_end"] = c.t_end;
+        d["samples"] = c.samples;
+        d["rms"] = c.rms;
+        d["max"] = c.max;
+        d["peak"] = c.peak;
+        d["peak_time"] = c.peak_time;
+        d["ref_peak"] = c.ref_peak;
+        d["ref_peak_time"] = c.ref_peak_time;
+        d["band_fraction"] = c.band_fraction;
+        return d;
+      },
+      py::arg("t"), py::arg("v"), py::arg("ref_t"), py::arg("ref_v"),
+      py::arg("t0") = -std::numeric_limits<double>::infinity(),
+      py::arg("t1") = std::numeric_limits<double>::infinity(), py::arg("band_lo") = py::none(),
+      py::arg("band_hi") = py::none(),
+      "A simulated time history against a reference (verification/series_compare.hpp): RMS and max of the"
+      " difference at the simulated outputs (reference interpolated linearly), peaks and their times, the"
+      " share of outputs inside an optional band. Malformed input raises ValueError.");
+  m.def(
+      "arrival_time",
+      [](std::vector<double> t, std::vector<double> v, double threshold) {
+        return fvpm::arrival_time(fvpm::TimeSeries{std::move(t), std::move(v), "series"}, threshold);
+      },
+      py::arg("t"), py::arg("v"), py::arg("threshold"),
+      "First time v reaches threshold from below (linear interpolation between outputs); NaN if never.");
   m.def("cases", [] { return fvpm::cases().names(); }, "Names of the case types (case.type).");
   m.def("methods", [] { return fvpm::corrections().names(); },
         "Names of the transport velocity corrections (correction.type).");

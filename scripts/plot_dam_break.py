@@ -11,9 +11,12 @@ verification/reference/dam_break/ (provenance in verification/reference/README.m
                                           ("peak event 5"), and for sensor 2 the median and the
                                           2.5-97.5 % band of the repeated experiments
   dam_break_water_levels.png              h/H at the gauges H1-H4 vs t sqrt(g/H)
-and prints a summary table: peak pressure and its time per sensor against the experiment, the
-fraction of the sensor-2 curve inside the band over t sqrt(g/H) in [2.4, 7] (the part of that window
-the run covers), and the arrival time (h/H > 0.01) per gauge.
+and prints a summary table: peak pressure and its time per sensor against the experiment and the
+RMS difference from it, the fraction of the sensor-2 curve inside the band over t sqrt(g/H) in
+[2.4, 7] (the part of that window the run covers), and the arrival time (h/H >= 0.01) per gauge.
+The metrics are the project's own (fvpm.compare_series, fvpm.arrival_time:
+verification/series_compare.hpp); the fvpm module is taken from PYTHONPATH or, failing that, from
+the build tree (build/python beside this script's folder).
 """
 import argparse
 import os
@@ -25,6 +28,17 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+try:
+    import fvpm  # noqa: E402
+except ImportError:
+    sys.path.insert(0, os.path.join(HERE, "..", "build", "python"))
+    try:
+        import fvpm  # noqa: E402
+    except ImportError as e:
+        sys.exit(f"plot_dam_break: error: the fvpm Python module was not found ({e}); build the project "
+                 "(scripts/setup.sh) or set PYTHONPATH to the build tree's python/ folder")
 
 SENSORS = ["p1", "p2", "p3", "p4"]
 GAUGES = ["h1", "h2", "h3", "h4"]
@@ -70,17 +84,11 @@ def read_run(path):
     return run
 
 
-def peak(t, p):
-    k = int(np.argmax(p))
-    return p[k], t[k]
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("run")
     ap.add_argument("--out", default=".")
-    here = os.path.dirname(os.path.abspath(__file__))
-    ap.add_argument("--reference", default=os.path.join(here, "..", "verification", "reference", "dam_break"))
+    ap.add_argument("--reference", default=os.path.join(HERE, "..", "verification", "reference", "dam_break"))
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
 
@@ -91,7 +99,7 @@ def main():
     t = run["t"]
 
     print(f"run {args.run} (status {run['status']}), t sqrt(g/H) up to {t[-1]:.3f}")
-    print(f"{'sensor':8s} {'peak sim':>9s} {'t sim':>7s} {'peak exp':>9s} {'t exp':>7s}")
+    print(f"{'sensor':8s} {'peak sim':>9s} {'t sim':>7s} {'peak exp':>9s} {'t exp':>7s} {'rms diff':>9s}")
     written = []
     for name in SENSORS:
         if name not in run:
@@ -114,21 +122,19 @@ def main():
         fig.savefig(path, dpi=120)
         plt.close(fig)
         written.append(path)
-        ps, ts = peak(t, run[name])
-        pk, tk = peak(te, pe)
-        print(f"{name:8s} {ps:9.3f} {ts:7.3f} {pk:9.3f} {tk:7.3f}")
+        c = fvpm.compare_series(t, run[name], te, pe)
+        print(f"{name:8s} {c['peak']:9.3f} {c['peak_time']:7.3f} {c['ref_peak']:9.3f} {c['ref_peak_time']:7.3f} "
+              f"{c['rms']:9.3f}")
 
     if "p2" in run:
-        lo, hi = BAND_WINDOW[0], min(BAND_WINDOW[1], t[-1])
-        m = (t >= lo) & (t <= hi)
-        if m.any():
-            blo = np.interp(t[m], band["t_nd"], band["p2_nd_p2.5"])
-            bhi = np.interp(t[m], band["t_nd"], band["p2_nd_p97.5"])
-            inside = np.mean((run["p2"][m] >= blo) & (run["p2"][m] <= bhi))
-            print(f"sensor p2 inside the experimental 2.5-97.5 % band: {100 * inside:.1f} % of t sqrt(g/H) in "
-                  f"[{lo:g}, {hi:.3g}]")
+        bt = band["t_nd"]
+        c = fvpm.compare_series(t, run["p2"], bt, band["p2_nd_median"], BAND_WINDOW[0], BAND_WINDOW[1],
+                                band_lo=(bt, band["p2_nd_p2.5"]), band_hi=(bt, band["p2_nd_p97.5"]))
+        if c["samples"] > 0:
+            print(f"sensor p2 inside the experimental 2.5-97.5 % band: {100 * c['band_fraction']:.1f} % of "
+                  f"t sqrt(g/H) in [{c['t_begin']:g}, {c['t_end']:.3g}]; rms from the median {c['rms']:.3f}")
         else:
-            print(f"sensor p2: the run does not reach the band window t sqrt(g/H) >= {lo:g}")
+            print(f"sensor p2: the run does not reach the band window t sqrt(g/H) >= {BAND_WINDOW[0]:g}")
 
     fig, axes = plt.subplots(2, 2, figsize=(9, 6), sharex=True)
     print(f"{'gauge':8s} {'arrival sim':>12s} {'arrival exp':>12s}")
@@ -141,12 +147,9 @@ def main():
         ax.set_ylabel("h/H")
         ax.legend(fontsize=8)
 
-        def arrival(tt, h):
-            k = np.nonzero(h > 0.01)[0]
-            return tt[k[0]] if len(k) else float("nan")
-
         if name in run and name != "h1":
-            print(f"{name:8s} {arrival(t, run[name]):12.3f} {arrival(levels['t_nd'], levels[col]):12.3f}")
+            sim, exp = fvpm.arrival_time(t, run[name], 0.01), fvpm.arrival_time(levels["t_nd"], levels[col], 0.01)
+            print(f"{name:8s} {sim:12.3f} {exp:12.3f}")
     for ax in axes[1]:
         ax.set_xlabel(r"$t\sqrt{g/H}$")
     fig.tight_layout()

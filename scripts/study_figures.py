@@ -8,7 +8,8 @@ writes PNG files to STUDY_DIR/figures/ and a list of them, figures/figures.tsv (
 caption per line), which `fvpm study` links from report.md.
 
 This script only plots numbers that the runs or the study wrote (errors, fitted orders, /series/
-histories, /profiles/, snapshot fields, reference profiles copied into metrics.json); every
+histories, /profiles/, snapshot fields, reference profiles copied into metrics.json, the reference
+CSV files of [[compare]] tables, scaled by the factors in metrics.json); every
 metric is computed in C++ (verification/). The one derived quantity is the length |δẋ| of the
 stored correction velocity, used as a colour scale.
 """
@@ -88,8 +89,64 @@ def read_series(path):
         ts = float(f.attrs.get("time_scale", 1.0))
         s = {k: f["series"][k][()] for k in f["series"]}
     if "time" in s:
+        s["solver_time"] = s["time"]
         s["time"] = s["time"] / ts
     return s
+
+
+def read_reference(path):
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {name: data[:, k] for k, name in enumerate(header)}
+
+
+def comparison_figures(study, out, runs, figs):
+    """Each [[compare]]: the runs' histories in the reference's units over the reference (and band)."""
+    for c in study.get("comparisons", []):
+        ref = read_reference(c["reference"])
+        t0, t1 = (-math.inf if c["window"][0] is None else c["window"][0],
+                  math.inf if c["window"][1] is None else c["window"][1])
+        fig, ax = plt.subplots(figsize=(7, 3.8))
+        rt = ref[c["time_column"]]
+        if c["band"]:
+            ax.fill_between(rt, ref[c["band"][0]], ref[c["band"][1]], color="0.82", label="reference band")
+        ax.plot(rt, ref[c["value_column"]], color="0.25", lw=1, label=c["label"])
+        t_end = -math.inf  # the latest output of any run, reference units
+        for (run, s), col in zip(runs, colours(len(runs))):
+            if s is None or c["series"] not in s:
+                continue
+            ft, fv = run["compare_scale"][c["name"]]
+            t = s["solver_time"] * ft
+            t_end = max(t_end, t[-1])
+            ax.plot(t, s[c["series"]] * fv, color=col, lw=1.1, label=run_label(run, study))
+            if run["status"] == "failed":
+                ax.plot(t[-1:], s[c["series"]][-1:] * fv, "x", color=col, ms=8)
+        lo = max(t0, rt[0])
+        hi = min(t1, t_end if math.isfinite(t_end) else rt[-1], rt[-1])
+        ax.set_xlim(lo, hi)
+        # y range of what is visible in [lo, hi] (the reference may run far beyond the runs)
+        seen = [ln.get_ydata()[(ln.get_xdata() >= lo) & (ln.get_xdata() <= hi)] for ln in ax.get_lines()]
+        seen = np.concatenate([v for v in seen if len(v)] or [np.zeros(1)])
+        seen = seen[np.isfinite(seen)]
+        if len(seen) and seen.max() > seen.min():
+            pad = 0.06 * (seen.max() - seen.min())
+            ax.set_ylim(seen.min() - pad, seen.max() + pad)
+        if math.isfinite(t0) or math.isfinite(t1):
+            ax.axvspan(lo, hi, color="tab:green", alpha=0.04, lw=0)
+        units = {"solver": "t (solver time)", "case": "t (case time units)"}
+        ax.set_xlabel(units.get(c["time_unit"], f"t / {c['time_unit']}"))
+        ax.set_ylabel(c["series"] if c["value_unit"] == "1" else f"{c['series']} / ({c['value_unit']})")
+        ax.set_title(f"{c['name']}: {c['series']} against {c['label']}", fontsize=10)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+        name = f"figures/compare_{c['name']}.png"
+        fig.tight_layout()
+        fig.savefig(out / name, dpi=DPI)
+        plt.close(fig)
+        figs.append((name, "comparisons",
+                     f"{c['series']} of each run against {c['label']} ({Path(c['reference']).name}) over the "
+                     f"compared window (× marks the last good state of a failed run)"))
 
 
 def history_figure(study, out, runs, figs):
@@ -232,7 +289,7 @@ def main(argv):
         runs.append((run, s))
     figs = []
     failures = 0
-    for make in (convergence_figures, history_figure, profile_figures, field_figures):
+    for make in (convergence_figures, history_figure, profile_figures, comparison_figures, field_figures):
         try:
             if make is convergence_figures:
                 make(study, out, figs)

@@ -5,6 +5,7 @@ add_library(fvpm_verification
   profiles.cpp
   convergence.cpp
   free_surface_probes.cpp
+  series_compare.cpp
 )
 target_link_libraries(fvpm_verification PUBLIC fvpm_solver PRIVATE fvpm_warnings GSL::gsl)
 target_compile_definitions(fvpm_verification PRIVATE FVPM_REFERENCE_DIR="${CMAKE_SOURCE_DIR}/verification/reference")

@@ -145,3 +145,23 @@ def test_run_and_open_run(tmp_path):
         assert f["snapshots/000000/position"].shape == (256, 2)
     assert fvpm.run(TG, overrides=["discretisation.nx=0"], out=str(tmp_path / "bad.h5")) == 2
     assert not (tmp_path / "bad.h5").exists()
+
+
+def test_compare_series_and_arrival_time_known_answers():
+    # A straight-line reference (linear interpolation is exact) and the line plus alternating +-0.2.
+    ref_t = np.arange(11.0)
+    t = 0.05 + 0.1 * np.arange(100)
+    v = 2 * t + np.where(np.arange(100) % 2, -0.2, 0.2)
+    c = fvpm.compare_series(t, v, ref_t, 2 * ref_t, 2.0, 5.0)
+    assert c["samples"] == 30
+    assert abs(c["rms"] - 0.2) < 1e-12 and abs(c["max"] - 0.2) < 1e-12
+    assert abs(c["ref_peak"] - 10.0) < 1e-12 and abs(c["ref_peak_time"] - 5.0) < 1e-12
+    b = fvpm.compare_series(t, 2 * t, ref_t, 2 * ref_t, band_lo=(ref_t, 2 * ref_t - 0.1),
+                            band_hi=(ref_t, 2 * ref_t + 0.1))
+    assert b["band_fraction"] == 1.0
+    assert abs(fvpm.arrival_time([0, 1, 2, 3], [0, 0, 1, 1], 0.5) - 1.5) < 1e-12
+    assert np.isnan(fvpm.arrival_time([0, 1], [0, 0], 0.5))
+    with pytest.raises(ValueError, match="strictly increasing"):
+        fvpm.compare_series([0, 1, 1], [0, 0, 0], ref_t, ref_t)
+    with pytest.raises(ValueError, match="both band_lo and band_hi"):
+        fvpm.compare_series(t, v, ref_t, ref_t, band_lo=(ref_t, ref_t))

@@ -24,7 +24,8 @@ fvpm_test(test_study_spec unit test_study_spec.cpp)
 target_link_libraries(test_study_spec PRIVATE fvpm_study)
 add_dependencies(test_study_spec fvpm)
 
-foreach(study taylor_green_convergence_reduced taylor_green_methods_reduced lid_driven_cavity_methods_reduced)
+foreach(study taylor_green_convergence_reduced taylor_green_methods_reduced lid_driven_cavity_methods_reduced
+              oscillating_tank_methods_reduced dam_break_reduced)
   add_test(NAME study_${study}
            COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_studies.py -k ${study})
@@ -37,7 +38,8 @@ add_test(NAME study_failed_run_is_a_row
 set_tests_properties(study_failed_run_is_a_row PROPERTIES LABELS verification TIMEOUT 300
   ENVIRONMENT "FVPM_BINARY=$<TARGET_FILE:fvpm>;FVPM_SOURCE_DIR=${CMAKE_SOURCE_DIR};OMP_NUM_THREADS=1")
 
-foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_methods)
+foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_methods oscillating_tank_methods
+              dam_break)
   add_test(NAME study_${study}
            COMMAND $<TARGET_FILE:fvpm> study ${CMAKE_SOURCE_DIR}/verification/studies/${study}.toml
                    --out ${CMAKE_BINARY_DIR}/studies/${study})

@@ -41,6 +41,20 @@ EXPECTED = {
         "figures": ["figures/profile_u_vertical.png", "figures/profile_v_horizontal.png"],
         "failed": ["none"],
     },
+    "oscillating_tank_methods_reduced": {
+        "runs": ["none", "nestor", "oger", "lind"],
+        "sections": ["### Over the whole run", "Runs that did not complete"],
+        "figures": [],
+        "failed": ["none"],
+    },
+    "dam_break_reduced": {
+        "runs": ["none", "nestor", "oger", "lind"],
+        "sections": ["## Comparison with reference data", "### h2: `gauge_h2`", "### h3: `gauge_h3`",
+                     "### h4: `gauge_h4`", "reference arrival"],
+        "figures": ["figures/compare_h2.png", "figures/compare_h3.png", "figures/compare_h4.png"],
+        "failed": [],
+        "files": ["comparisons.csv"],
+    },
 }
 
 
@@ -72,6 +86,8 @@ def check_outputs(out, spec, r):
         rows = list(csv.DictReader(f))
     assert [row["run"] for row in rows] == spec["runs"]
     assert (out / "checks.csv").exists()
+    for name in spec.get("files", []):
+        assert (out / name).exists(), name
     return report, metrics
 
 

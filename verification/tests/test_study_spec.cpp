@@ -248,3 +248,43 @@ TEST_F(StudySpecTest, ConvergenceAndChecksOnSyntheticResults) {
   EXPECT_FALSE(checks[9].pass);  // oger 40^2 failed: a metric check of a failed run fails
   EXPECT_NE(checks[9].note.find("failed"), std::string::npos);
 }
+
+TEST_F(StudySpecTest, ComparisonsWithReferenceDataAreValidated) {
+  std::ofstream(dir / "ref.csv") << "t,v,lo,hi\n0,0,-1,1\n1,1,0,2\n2,0,-1,1\n";
+  std::ofstream(dir / "bad.csv") << "t,v\n0,0\n0,1\n";
+  const std::string cmp = "[[compare]]\nname = \"k\"\nseries = \"kinetic_energy\"\nreference = \"ref.csv\"\n"
+                          "time_column = \"t\"\nvalue_column = \"v\"\n";
+  // A valid one: resolved to an absolute path, band, units, window, arrival; a check on one of its fields.
+  const StudySpec s = parse_study_file(write(head() + cmp + "band = [\"lo\", \"hi\"]\ntime_unit = \"solver\"\n"
+                                             "window = [0.5, 2]\narrival = 0.5\n[[checks]]\nquantity = \"compare\"\n"
+                                             "metric = \"k.arrival_delay\"\nmax = 1\n"));
+  ASSERT_EQ(s.comparisons.size(), 1u);
+  EXPECT_TRUE(fs::path(s.comparisons[0].reference).is_absolute());
+  EXPECT_EQ(s.comparisons[0].band_high, "hi");
+  EXPECT_DOUBLE_EQ(s.comparisons[0].t0, 0.5);
+  EXPECT_EQ(s.comparisons[0].label, "v");
+  EXPECT_NO_THROW(validate_study_runs(s));
+  // Bad ones.
+  expect_error(write(head() + "[[compare]]\nname = \"k\"\nseries = \"kinetic_energy\"\nreference = \"nope.csv\"\n"
+                              "time_column = \"t\"\nvalue_column = \"v\"\n"),
+               "compare.1.reference", "nope.csv");
+  expect_error(write(head() + cmp + "band = [\"lo\"]\n"), "compare.1.band", "two column names");
+  expect_error(write(head() + cmp + "band = [\"lo\", \"top\"]\n"), "compare.1.band", "no column 'top'");
+  expect_error(write(head() + cmp + "time_unit = \"hours\"\n"), "compare.1.time_unit", "unknown value 'hours'");
+  expect_error(write(head() + cmp + "value_unit = \"bar\"\n"), "compare.1.value_unit", "unknown value 'bar'");
+  expect_error(write(head() + cmp + "window = [2, 1]\n"), "compare.1.window", "t0 < t1");
+  expect_error(write(head() + cmp + "colour = 1\n"), "compare.1.colour", "unknown key");
+  expect_error(write(head() + cmp + cmp), "compare.2.name", "given twice");
+  expect_error(write(head() + "[[compare]]\nname = \"k\"\nseries = \"kinetic_energy\"\nreference = \"bad.csv\"\n"
+                              "time_column = \"t\"\nvalue_column = \"v\"\n"),
+               "compare.1.reference", "strictly increasing");
+  expect_error(write(head() + cmp + "[[checks]]\nquantity = \"compare\"\nmetric = \"q.rms\"\nmax = 1\n"),
+               "checks.1.metric", "[[compare]] name (k)");
+  expect_error(write(head() + cmp + "[[checks]]\nquantity = \"compare\"\nmetric = \"k.median\"\nmax = 1\n"),
+               "checks.1.metric", "unknown field 'median'");
+  expect_error(write(head() + cmp + "[[checks]]\nquantity = \"compare\"\nmetric = \"k.arrival\"\nmax = 1\n"),
+               "checks.1.metric", "needs an arrival threshold");
+  expect_error(write(head() + "[[compare]]\nname = \"k\"\nseries = \"kinetic\"\nreference = \"ref.csv\"\n"
+                              "time_column = \"t\"\nvalue_column = \"v\"\n"),
+               "compare.1.series", "unknown series 'kinetic'", true);
+}

@@ -1,5 +1,5 @@
 // Verification tools on synthetic data with known answers: convergence fits, error norms,
-// reference CSV loading and profile comparison.
+// reference CSV loading, profile and time-series comparison.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +9,7 @@
 #include "verification/convergence.hpp"
 #include "verification/error_norms.hpp"
 #include "verification/reference_data.hpp"
+#include "verification/series_compare.hpp"
 
 using namespace fvpm;
 namespace fs = std::filesystem;
@@ -90,4 +91,88 @@ TEST(ReferenceData, ProfileComparisonAgainstAKnownProfile) {
   EXPECT_EQ(pc.points, 3);  // the end stations are excluded
   EXPECT_NEAR(pc.rms, 0.01, 1e-12);
   EXPECT_NEAR(pc.max, 0.01, 1e-12);
+}
+
+namespace {
+TimeSeries sampled(double t0, double dt, int n, double (*f)(double)) {
+  TimeSeries s;
+  for (int k = 0; k < n; ++k) {
+    s.t.push_back(t0 + k * dt);
+    s.v.push_back(f(t0 + k * dt));
+  }
+  return s;
+}
+double ramp(double t) { return 2.0 * t; }
+double pulse(double t) { return std::exp(-(t - 3.0) * (t - 3.0)); }
+}  // namespace
+
+TEST(SeriesCompare, OffsetAgainstALinearReference) {
+  // Reference: a straight line sampled every 1 (linear interpolation is exact for it). Simulation:
+  // every 0.1 from 0.05, the line plus alternating +-0.2: rms = max = 0.2 exactly.
+  const TimeSeries ref = sampled(0.0, 1.0, 11, ramp);
+  TimeSeries sim = sampled(0.05, 0.1, 100, ramp);
+  for (std::size_t k = 0; k < sim.v.size(); ++k) sim.v[k] += (k % 2 ? -0.2 : 0.2);
+  const SeriesComparison c = compare_series(sim, ref, 2.0, 5.0);
+  EXPECT_DOUBLE_EQ(c.t_begin, 2.0);
+  EXPECT_DOUBLE_EQ(c.t_end, 5.0);
+  EXPECT_EQ(c.samples, 30);  // t = 2.05 .. 4.95
+  EXPECT_NEAR(c.rms, 0.2, 1e-12);
+  EXPECT_NEAR(c.max, 0.2, 1e-12);
+  EXPECT_NEAR(c.ref_peak, 10.0, 1e-12);  // reference sample t = 5
+  EXPECT_NEAR(c.ref_peak_time, 5.0, 1e-12);
+  EXPECT_TRUE(std::isnan(c.band_fraction));
+  // Between reference samples the window's ends count for the reference peak (interpolated).
+  const SeriesComparison mid = compare_series(sim, ref, 2.5, 4.5);
+  EXPECT_NEAR(mid.ref_peak, 9.0, 1e-12);
+  EXPECT_NEAR(mid.ref_peak_time, 4.5, 1e-12);
+  // The window is clipped to both series: no extrapolation beyond the simulation's last output.
+  const SeriesComparison all = compare_series(sim, ref, -INFINITY, INFINITY);
+  EXPECT_NEAR(all.t_begin, 0.05, 1e-12);
+  EXPECT_NEAR(all.t_end, 9.95, 1e-12);
+  EXPECT_EQ(all.samples, 100);
+  // No overlap: no samples, NaN metrics.
+  const SeriesComparison none = compare_series(sim, ref, 20.0, 30.0);
+  EXPECT_EQ(none.samples, 0);
+  EXPECT_TRUE(std::isnan(none.rms));
+}
+
+TEST(SeriesCompare, PeakValueAndTimingAndBand) {
+  const TimeSeries ref = sampled(0.0, 0.01, 701, pulse);  // peak 1 at t = 3
+  TimeSeries sim = sampled(0.0, 0.1, 71, pulse);
+  for (std::size_t k = 0; k < sim.v.size(); ++k) sim.v[k] = 1.1 * pulse(sim.t[k] - 0.2);  // later, higher
+  const SeriesComparison c = compare_series(sim, ref, 0.0, 7.0);
+  EXPECT_NEAR(c.peak, 1.1, 1e-12);
+  EXPECT_NEAR(c.peak_time - c.ref_peak_time, 0.2, 1e-9);
+  EXPECT_NEAR(c.ref_peak, 1.0, 1e-12);
+  // Band ref +- 0.05: the shifted pulse is outside it wherever |1.1 p(t - 0.2) - p(t)| > 0.05.
+  TimeSeries lo = ref, hi = ref;
+  for (auto& v : lo.v) v -= 0.05;
+  for (auto& v : hi.v) v += 0.05;
+  const SeriesComparison b = compare_series(sim, ref, 0.0, 7.0, lo, hi);
+  int inside = 0;
+  for (std::size_t k = 0; k < sim.t.size(); ++k) inside += std::abs(sim.v[k] - pulse(sim.t[k])) <= 0.05;
+  EXPECT_EQ(b.samples, 71);
+  EXPECT_NEAR(b.band_fraction, inside / 71.0, 1e-12);
+  EXPECT_GT(b.band_fraction, 0.3);
+  EXPECT_LT(b.band_fraction, 0.9);
+}
+
+TEST(SeriesCompare, ArrivalTimeAndMalformedInput) {
+  TimeSeries s{{0, 1, 2, 3}, {0, 0, 1, 1}, "gauge"};
+  EXPECT_NEAR(arrival_time(s, 0.5), 1.5, 1e-12);
+  EXPECT_NEAR(arrival_time(s, 0.0), 0.0, 1e-12);  // already there at the first output
+  EXPECT_TRUE(std::isnan(arrival_time(s, 2.0)));
+  TimeSeries bad{{0, 1, 1, 2}, {0, 0, 1, 1}, "gauge_h2"};
+  try {
+    arrival_time(bad, 0.5);
+    FAIL() << "non-increasing times accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("gauge_h2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("strictly increasing"), std::string::npos) << e.what();
+  }
+  TimeSeries uneven{{0, 1, 2}, {0, 1}, "ref"};
+  EXPECT_THROW(compare_series(s, uneven, 0, 3), std::invalid_argument);
+  TimeSeries gap{{0, 1, 2}, {0, NAN, 1}, "ref with a gap"};
+  EXPECT_THROW(compare_series(s, gap, 0, 3), std::invalid_argument);  // the reference must be complete
+  EXPECT_THROW(compare_series(s, s, 3, 1), std::invalid_argument);    // empty window
 }
