@@ -124,6 +124,12 @@ std::vector<std::pair<std::string, double>> output_series(Simulation& sim) {
     const ProfileComparison pc = compare_profile(c, vn, rc, rv, 0.0, 1.0);
     out.push_back({line.name + "_rms", pc.rms});
     out.push_back({line.name + "_max", pc.max});
+    // At Re = 1000 also against Botella & Peyret's spectral steady state.
+    if (line.reference == "ghia1982_Re1000" && botella_profile(line.name, rc, rv)) {
+      const ProfileComparison pb = compare_profile(c, vn, rc, rv, 0.0, 1.0);
+      out.push_back({line.name + "_rms_botella", pb.rms});
+      out.push_back({line.name + "_max_botella", pb.max});
+    }
   }
   {
     const Case& fc = *sim.flow_case;

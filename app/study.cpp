@@ -2,6 +2,7 @@
 
 #include "app/run.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <thread>
 #include <sys/wait.h>
 
 #include "app/run_file.hpp"
@@ -167,6 +169,16 @@ int study_command(const StudyCommand& cmd) {
       j.log = dir + "/runs/" + r.name + ".log";
       fs::remove(dir + "/runs/" + r.name + ".h5");
       jobs.push_back(std::move(j));
+    }
+    // Runs side by side must not each start one OpenMP thread per core: oversubscribed, libgomp's
+    // spinning threads slowed a 200-particle run 30-fold on a busy 2-core machine. Unless the user
+    // chose, each run gets cores / jobs threads (at least one).
+    if (!std::getenv("OMP_NUM_THREADS") && !jobs.empty()) {
+      const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+      const unsigned per = std::max(1u, cores / static_cast<unsigned>(std::max(1, cmd.jobs)));
+      ::setenv("OMP_NUM_THREADS", std::to_string(per).c_str(), 1);
+      std::fprintf(stderr, "study %s: OMP_NUM_THREADS unset; each run uses %u thread(s) (%u cores, %d at a time)\n",
+                   spec.name.c_str(), per, cores, cmd.jobs);
     }
     std::fprintf(stderr, "study %s: %zu runs of %s (%zu to run), %d at a time, output in %s\n", spec.name.c_str(),
                  runs.size(), spec.case_file.c_str(), jobs.size(), cmd.jobs, dir.c_str());

@@ -109,4 +109,20 @@ bool ghia_profile(const std::string& line, const std::string& tag, std::vector<d
   return false;
 }
 
+bool botella_profile(const std::string& line, std::vector<double>& coord, std::vector<double>& value) {
+  if (line == "u_vertical") {
+    const CsvTable t = read_csv(reference_dir() + "/botella_peyret1998_Re1000_vertical_centreline_x0.5.csv");
+    coord = t.column("y");
+    value = t.column("u");
+    return true;
+  }
+  if (line == "v_horizontal") {
+    const CsvTable t = read_csv(reference_dir() + "/botella_peyret1998_Re1000_horizontal_centreline_y0.5.csv");
+    coord = t.column("x");
+    value = t.column("v");
+    return true;
+  }
+  return false;
+}
+
 }  // namespace fvpm

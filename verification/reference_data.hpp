@@ -37,4 +37,8 @@ ProfileComparison compare_profile(const std::vector<double>& coord, const std::v
 bool ghia_profile(const std::string& line, const std::string& tag, std::vector<double>& coord,
                   std::vector<double>& value);
 
+// Botella & Peyret 1998 (Chebyshev spectral, Re = 1000 only) centre-line profile for "u_vertical"
+// or "v_horizontal": the accurate steady state, for runs long enough to reach it.
+bool botella_profile(const std::string& line, std::vector<double>& coord, std::vector<double>& value);
+
 }  // namespace fvpm

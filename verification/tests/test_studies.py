@@ -58,9 +58,9 @@ EXPECTED = {
 }
 
 
-def fvpm_study(study_file, out, *extra):
+def fvpm_study(study_file, out, *extra, env=None):
     return subprocess.run([BINARY, "study", str(study_file), "--out", str(out), *extra],
-                          capture_output=True, text=True, timeout=600)
+                          capture_output=True, text=True, timeout=600, env=env)
 
 
 def check_outputs(out, spec, r):
@@ -177,9 +177,13 @@ final = ["error_L1", "nn_cv"]
     assert "Figures were not requested" in (tmp_path / "b" / "report.md").read_text()
     # --reuse keeps the finished runs (same case text) and runs only what is missing or changed.
     (tmp_path / "b" / "runs" / "lind.h5").unlink()
-    c = fvpm_study(study, tmp_path / "b", "--no-figures", "--reuse")
+    # Without OMP_NUM_THREADS the study shares the cores among the parallel runs (cores / jobs each).
+    env = {k: v for k, v in os.environ.items() if k != "OMP_NUM_THREADS"}
+    c = fvpm_study(study, tmp_path / "b", "--no-figures", "--reuse", "--jobs", "2", env=env)
     assert c.returncode == 0, c.stderr
     assert "reusing" in c.stderr and "(1 to run)" in c.stderr
+    cores = os.cpu_count() or 1
+    assert f"each run uses {max(1, cores // 2)} thread(s) ({cores} cores, 2 at a time)" in c.stderr, c.stderr
     mc = json.loads((tmp_path / "b" / "metrics.json").read_text())
     for ra, rc in zip(ma["runs"], mc["runs"]):
         assert ra["final"] == rc["final"], ra["name"]
