@@ -17,6 +17,14 @@
 //                  (a lattice is unchanged). Measured: the Koshizuka dam break with oger ran to
 //                  T = 3.06 without it, 4.56 with it; the oscillating tank 30.8 periods / past 60.
 //                  A deviation from the published methods; 0 restores them.         [dx]  2/3
+//   pair_unprojected  close pairs (r < this) keep their repulsion through the surface rules and the
+//                  first cap: the fraction s(r) (1 below half this distance, 0 at it) of a pair's
+//                  gradient term is added after the cap and the surface projections, then the total
+//                  is capped again. At a free surface the tangential/near-surface projections remove
+//                  the pair repulsion of a pair aligned with the surface normal, and the cap (applied
+//                  to a raw delta of ~2U at a front tip) scales what remains; such pairs then collapsed
+//                  at the front of the Lobovsky dam break (docs/results.md). A pair's repulsion is
+//                  equal and opposite, so it does not move the pair's centroid. 0 = off.   [dx]  0
 #pragma once
 
 #include "methods/free_surface_rules.hpp"
@@ -32,6 +40,7 @@ struct CommonParams {
   SurfaceParams surface;
   double wall_filter = 0.25;
   double pair_floor = 2.0 / 3.0;
+  double pair_unprojected = 0.0;
 };
 
 // `uses_wall_term`: the method has the founding paper's wall term (oger, lind); it may then not be

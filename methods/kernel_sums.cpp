@@ -7,15 +7,23 @@ namespace fvpm {
 
 void particle_kernel_sums(const CorrectionInput& in, const CubicSpline& W, bool nominal_volume, double pair_floor, Points& grad,
                           Scalars& sum) {
+  Points close;
+  particle_kernel_sums(in, W, nominal_volume, pair_floor, 0.0, grad, sum, close);
+}
+
+void particle_kernel_sums(const CorrectionInput& in, const CubicSpline& W, bool nominal_volume, double pair_floor,
+                          double close_radius, Points& grad, Scalars& sum, Points& close) {
   const Geometry& g = in.geometry;
   const int N = g.size();
   const double V0 = in.dx * in.dx;
   const double rs2 = W.support() * W.support();
   grad = Points::Zero(2, N);
   sum = Scalars::Zero(N);
+  close = Points::Zero(2, N);
+  const double rc = close_radius, rc0 = 0.5 * close_radius;
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
-    Vec2 gi = Vec2::Zero();
+    Vec2 gi = Vec2::Zero(), ci = Vec2::Zero();
     double si = W.W(0.0) * (nominal_volume ? V0 : in.volume[i]);
     for (int k = g.nl.start[i]; k < g.nl.start[i + 1]; ++k) {
       const Vec2 d = g.nl.xij[k];  // x_j - x_i
@@ -24,11 +32,19 @@ void particle_kernel_sums(const CorrectionInput& in, const CubicSpline& W, bool 
       const double r = std::sqrt(r2);
       const double w = nominal_volume ? V0 : in.volume[g.nl.j[k]];
       // grad_i W(|x_i - x_j|) = W'(r) (x_i - x_j)/r
-      gi -= W.dW(std::max(r, pair_floor)) * w / r * d;
+      const Vec2 term = -W.dW(std::max(r, pair_floor)) * w / r * d;
+      if (r < rc) {
+        const double s = r <= rc0 ? 1.0 : (rc - r) / (rc - rc0);
+        ci += s * term;
+        gi += (1.0 - s) * term;
+      } else {
+        gi += term;
+      }
       si += W.W(r) * w;
     }
     grad.col(i) = gi;
     sum[i] = si;
+    close.col(i) = ci;
   }
 }
 

@@ -31,6 +31,13 @@ struct WallTermParams {
 void particle_kernel_sums(const CorrectionInput& in, const CubicSpline& W, bool nominal_volume, double pair_floor, Points& grad,
                           Scalars& sum);
 
+// As above, with the gradient of close pairs split off: a pair at distance r contributes the fraction
+// s(r) of its gradient term to `close` and 1 - s(r) to `grad` (grad + close is the full sum), with
+// s = 1 for r <= close_radius/2, falling linearly to 0 at close_radius (close_radius <= 0: close = 0).
+// Used by correction.pair_unprojected (correction_params.hpp).
+void particle_kernel_sums(const CorrectionInput& in, const CubicSpline& W, bool nominal_volume, double pair_floor,
+                          double close_radius, Points& grad, Scalars& sum, Points& close);
+
 void wall_kernel_sums(const CorrectionInput& in, const CubicSpline& W, const WallTermParams& p, Points& grad,
                       Scalars& sum);
 

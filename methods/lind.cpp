@@ -46,7 +46,8 @@ class Lind final : public TransportCorrection {
   double cap() const override { return p_.cap * U_; }
   void compute(const CorrectionInput& in, Points& delta) override {
     const CubicSpline W(p_.kernel_h * in.dx);
-    particle_kernel_sums(in, W, !actual_particle_volume_, p_.pair_floor * in.dx, gp_, sp_);
+    particle_kernel_sums(in, W, !actual_particle_volume_, p_.pair_floor * in.dx, p_.pair_unprojected * in.dx, gp_, sp_,
+                         cp_);
     wall_kernel_sums(in, W, p_.wall, gw_, sw_);
     const int N = static_cast<int>(in.x.cols());
     const double coef = D_ * in.h * in.h / in.dt;
@@ -60,6 +61,13 @@ class Lind final : public TransportCorrection {
     apply_cap(delta, cap());
     classify_surface(in, p_.surface, kind_);
     apply_surface_rules(in, p_.surface, kind_, delta);
+    if (p_.pair_unprojected > 0.0) {
+      for (int i = 0; i < N; ++i) {
+        const double wv = actual_wall_volume_ ? in.volume[i] / V0 : 1.0;
+        delta.col(i) -= coef * cp_.col(i) / (sp_[i] + wv * sw_[i]);
+      }
+      apply_cap(delta, cap());
+    }
     apply_wall_filter(in, p_.wall_filter, delta);
   }
 
@@ -68,7 +76,7 @@ class Lind final : public TransportCorrection {
   double D_;
   bool actual_particle_volume_, actual_wall_volume_;
   double U_;
-  Points gp_, gw_;
+  Points gp_, gw_, cp_;
   Scalars sp_, sw_;
   std::vector<SurfaceKind> kind_;
 };

@@ -33,19 +33,24 @@ class Oger final : public TransportCorrection {
   double cap() const override { return p_.cap * U_; }
   void compute(const CorrectionInput& in, Points& delta) override {
     const CubicSpline W(p_.kernel_h * in.dx);
-    particle_kernel_sums(in, W, true, p_.pair_floor * in.dx, gp_, sp_);
+    particle_kernel_sums(in, W, true, p_.pair_floor * in.dx, p_.pair_unprojected * in.dx, gp_, sp_, cp_);
     wall_kernel_sums(in, W, p_.wall, gw_, sw_);
-    delta = -(in.U * length_ * in.dx) * (gp_ + gw_);
+    const double scale = in.U * length_ * in.dx;
+    delta = -scale * (gp_ + gw_);
     apply_cap(delta, cap());
     classify_surface(in, p_.surface, kind_);
     apply_surface_rules(in, p_.surface, kind_, delta);
+    if (p_.pair_unprojected > 0.0) {
+      delta -= scale * cp_;
+      apply_cap(delta, cap());
+    }
     apply_wall_filter(in, p_.wall_filter, delta);
   }
 
  private:
   CommonParams p_;
   double length_, U_;
-  Points gp_, gw_;
+  Points gp_, gw_, cp_;
   Scalars sp_, sw_;
   std::vector<SurfaceKind> kind_;
 };

@@ -42,6 +42,8 @@ Simulation.from_string(text, name="string", overrides=[])
   config_text (the resolved TOML)
   position, velocity, transport_velocity, correction_velocity: (N, 2) float arrays (copies)
   pressure, density, volume, mass: (N,) float arrays (copies)
+  surface (N,) int flags, beta_fs and beta_wall (sum over wall entries) (N, 2), gamma_area
+  (N,) = sum_j |Gamma_ij|: geometry of the last evaluation (diagnostics)
   transport_velocity and correction_velocity are from the last evaluation (the last stage of the
   last step, or refresh()); call refresh() first to get them at the current state.
 
@@ -234,6 +236,36 @@ PYBIND11_MODULE(fvpm, m) {
       .def_property_readonly("density", [](PySimulation& s) { return scalars_array(s.solver().primitives().rho); })
       .def_property_readonly("volume", [](PySimulation& s) { return scalars_array(s.solver().state().volume); })
       .def_property_readonly("mass", [](PySimulation& s) { return scalars_array(s.solver().state().mass); })
+      .def_property_readonly("surface",
+                             [](PySimulation& s) {
+                               const auto& f = s.solver().surface_flags();
+                               py::array_t<int> a(py::ssize_t(f.size()));
+                               for (std::size_t i = 0; i < f.size(); ++i) a.mutable_data()[i] = f[i];
+                               return a;
+                             })
+      .def_property_readonly("beta_fs",
+                             [](PySimulation& s) {
+                               const auto& g = s.solver().geometry();
+                               fvpm::Points p(2, g.size());
+                               for (int i = 0; i < g.size(); ++i) p.col(i) = g.beta_fs[i];
+                               return points_array(p);
+                             })
+      .def_property_readonly("beta_wall",
+                             [](PySimulation& s) {
+                               const auto& g = s.solver().geometry();
+                               fvpm::Points p = fvpm::Points::Zero(2, g.size());
+                               for (int i = 0; i < g.size(); ++i)
+                                 for (int w = g.wall_start[i]; w < g.wall_start[i + 1]; ++w) p.col(i) += g.walls[w].beta;
+                               return points_array(p);
+                             })
+      .def_property_readonly("gamma_area",
+                             [](PySimulation& s) {
+                               const auto& g = s.solver().geometry();
+                               fvpm::Scalars a = fvpm::Scalars::Zero(g.size());
+                               for (int i = 0; i < g.size(); ++i)
+                                 for (int k = g.nl.start[i]; k < g.nl.start[i + 1]; ++k) a[i] += g.gamma(k).norm();
+                               return scalars_array(a);
+                             })
       .def("__repr__", [](PySimulation& s) {
         return "<fvpm.Simulation " + s.sim().flow_case->type() + ", correction " + s.sim().correction_type + ", " +
                std::to_string(s.solver().size()) + " particles, t = " + std::to_string(s.solver().time()) + ">";
