@@ -21,7 +21,7 @@ CommonParams read_common_params(const Config& cfg, const CorrectionScales& scale
   p.surface.void_max_area = cfg.get_double_in("correction.void_max_area", 0.0, 1e6, 4.0);
   p.wall_filter = cfg.get_double_in("correction.wall_filter", 0.0, 2.0, 0.25);
   p.pair_floor = cfg.get_double_in("correction.pair_floor", 0.0, 2.0, 2.0 / 3.0);
-  p.pair_unprojected = cfg.get_double_in("correction.pair_unprojected", 0.0, 2.0, 0.0);
+  p.pair_unprojected = cfg.get_double_in("correction.pair_unprojected", 0.0, 2.0, 0.5);
   return p;
 }
 

@@ -40,7 +40,7 @@ struct CommonParams {
   SurfaceParams surface;
   double wall_filter = 0.25;
   double pair_floor = 2.0 / 3.0;
-  double pair_unprojected = 0.0;
+  double pair_unprojected = 0.5;
 };
 
 // `uses_wall_term`: the method has the founding paper's wall term (oger, lind); it may then not be
