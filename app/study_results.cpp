@@ -284,8 +284,10 @@ std::vector<CheckResult> evaluate_checks(const StudySpec& spec, const std::vecto
         const auto cov = run.compare_covers.find(cmp);
         const bool covered = cov != run.compare_covers.end() && cov->second;
         r.pass = (run.status == "completed" || (run.status == "failed" && covered)) && band.contains(r.value);
-        if (std::isnan(r.value))
-          r.note = !run.compare_error.empty() ? run.compare_error : "no overlap with the reference";
+        if (run.status == "failed" && !covered)
+          r.note = "run failed at t = " + fmt(run.failure_time) + ", inside the compared window";
+        else if (std::isnan(r.value))
+          r.note = !run.compare_error.empty() ? run.compare_error : "not defined over the compared window";
         else if (run.status == "failed")
           r.note = "run failed at t = " + fmt(run.failure_time) + (covered ? ", after the compared window" : ", inside the compared window");
         else if (run.status != "completed")
