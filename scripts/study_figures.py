@@ -47,6 +47,14 @@ def colours(n):
     return [cmap(k % cmap.N) for k in range(n)]
 
 
+def save(fig, out, figs, name, section, caption, rect=None):
+    """Lay out, write out/name, close, and list it for the report (section, caption)."""
+    fig.tight_layout(rect=rect)
+    fig.savefig(out / name, dpi=DPI)
+    plt.close(fig)
+    figs.append((name, section, caption))
+
+
 def convergence_figures(study, out, figs):
     conv = study["convergence"]
     if not conv["errors"]:
@@ -75,13 +83,9 @@ def convergence_figures(study, out, figs):
         ax.set_title(f"{study['study']}: {error}")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-        name = f"figures/convergence_{error}.png"
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=DPI)
-        plt.close(fig)
-        figs.append((name, "convergence",
-                     f"{error} at the final time against Δx per group, least-squares order in the legend, "
-                     f"reference slopes {', '.join(f'{p:g}' for p in conv['reference_slopes'])}"))
+        save(fig, out, figs, f"figures/convergence_{error}.png", "convergence",
+             f"{error} at the final time against Δx per group, least-squares order in the legend, "
+             f"reference slopes {', '.join(f'{p:g}' for p in conv['reference_slopes'])}")
 
 
 def read_series(path):
@@ -140,13 +144,9 @@ def comparison_figures(study, out, runs, figs):
         ax.set_title(f"{c['name']}: {c['series']} against {c['label']}", fontsize=10)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
-        name = f"figures/compare_{c['name']}.png"
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=DPI)
-        plt.close(fig)
-        figs.append((name, "comparisons",
-                     f"{c['series']} of each run against {c['label']} ({Path(c['reference']).name}) over the "
-                     f"compared window (× marks the last good state of a failed run)"))
+        save(fig, out, figs, f"figures/compare_{c['name']}.png", "comparisons",
+             f"{c['series']} of each run against {c['label']} ({Path(c['reference']).name}) over the "
+             f"compared window (× marks the last good state of a failed run)")
 
 
 def history_figure(study, out, runs, figs):
@@ -173,12 +173,9 @@ def history_figure(study, out, runs, figs):
         axes[k // cols][k % cols].axis("off")
     handles, labels = axes[0][0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="lower center", ncol=min(6, max(1, len(labels))), fontsize=8)
-    fig.tight_layout(rect=(0, 0.04 + 0.03 * math.ceil(len(labels) / 6), 1, 1))
-    name = "figures/histories.png"
-    fig.savefig(out / name, dpi=DPI)
-    plt.close(fig)
-    figs.append((name, "histories",
-                 "Time histories of " + ", ".join(metrics) + " per run (× marks the last good state of a failed run)"))
+    save(fig, out, figs, "figures/histories.png", "histories",
+         "Time histories of " + ", ".join(metrics) + " per run (× marks the last good state of a failed run)",
+         rect=(0, 0.04 + 0.03 * math.ceil(len(labels) / 6), 1, 1))
 
 
 def profile_figures(study, out, runs, figs):
@@ -213,12 +210,9 @@ def profile_figures(study, out, runs, figs):
         ax.set_title(f"{line} at the last output")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-        name = f"figures/profile_{line}.png"
-        fig.tight_layout()
-        fig.savefig(out / name, dpi=DPI)
-        plt.close(fig)
         ref = f" against {refs[line]['source']}" if line in refs else ""
-        figs.append((name, "profiles", f"Centre-line profile {line} of each run at its last output{ref}"))
+        save(fig, out, figs, f"figures/profile_{line}.png", "profiles",
+             f"Centre-line profile {line} of each run at its last output{ref}")
 
 
 def field_figures(study, out, runs, figs):
@@ -263,11 +257,8 @@ def field_figures(study, out, runs, figs):
         for k in range(n, rows * cols):
             axes[k // cols][k % cols].axis("off")
         fig.suptitle(f"{title}, final snapshot", fontsize=10)
-        fig.tight_layout()
-        name = f"figures/field_{key}.png"
-        fig.savefig(out / name, dpi=DPI)
-        plt.close(fig)
-        figs.append((name, "fields", f"{title} at the particles of each run's final snapshot"))
+        save(fig, out, figs, f"figures/field_{key}.png", "fields",
+             f"{title} at the particles of each run's final snapshot")
 
 
 def main(argv):
