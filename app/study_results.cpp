@@ -8,7 +8,6 @@
 #include <stdexcept>
 
 #include "app/run_file.hpp"
-#include "verification/reference_data.hpp"
 #include "verification/series_compare.hpp"
 #include "verification/tolerances.hpp"
 
@@ -75,16 +74,9 @@ void compare_run(const StudySpec& spec, const RunFile& f, RunResult& r) {
       TimeSeries sim{ts->second, vs->second, r.run.name + ": " + c.series};
       for (auto& t : sim.t) t *= ft;
       for (auto& v : sim.v) v *= fv;
-      const CsvTable tab = read_csv(c.reference);
-      const TimeSeries ref{tab.column(c.time_column), tab.column(c.value_column), c.reference + ": " + c.value_column};
-      SeriesComparison m;
-      if (!c.band_low.empty()) {
-        const TimeSeries lo{ref.t, tab.column(c.band_low), c.reference + ": " + c.band_low};
-        const TimeSeries hi{ref.t, tab.column(c.band_high), c.reference + ": " + c.band_high};
-        m = compare_series(sim, ref, c.t0, c.t1, lo, hi);
-      } else {
-        m = compare_series(sim, ref, c.t0, c.t1);
-      }
+      const TimeSeries& ref = c.ref;
+      const SeriesComparison m = c.band_low.empty() ? compare_series(sim, ref, c.t0, c.t1)
+                                                    : compare_series(sim, ref, c.t0, c.t1, c.ref_low, c.ref_high);
       auto put = [&](const char* field, double v) { r.compare[c.name + "." + field] = v; };
       // Covered: the run's last output is at (or beyond) the end of the window that both the request
       // and the reference allow, so a failed run's comparison over that window is complete.

@@ -331,8 +331,12 @@ StudyComparison parse_comparison(const std::string& file, const toml::table& t, 
     if (!tab.data.count(col)) r.fail(key, "no column '" + col + "' in " + c.reference + " (columns: " + join(tab.columns) + ")");
   }
   try {
-    const TimeSeries ts{tab.column(c.time_column), tab.column(c.value_column), c.reference + ": " + c.value_column};
-    arrival_time(ts, 0.0);  // validates the times (strictly increasing, finite)
+    c.ref = TimeSeries{tab.column(c.time_column), tab.column(c.value_column), c.reference + ": " + c.value_column};
+    arrival_time(c.ref, 0.0);  // validates the times (strictly increasing, finite)
+    if (!c.band_low.empty()) {
+      c.ref_low = TimeSeries{c.ref.t, tab.column(c.band_low), c.reference + ": " + c.band_low};
+      c.ref_high = TimeSeries{c.ref.t, tab.column(c.band_high), c.reference + ": " + c.band_high};
+    }
   } catch (const std::exception& e) {
     r.fail("reference", e.what());
   }

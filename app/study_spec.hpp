@@ -11,6 +11,8 @@
 #include <utility>
 #include <vector>
 
+#include "verification/series_compare.hpp"
+
 namespace fvpm {
 
 struct SweepAxis {
@@ -45,6 +47,8 @@ struct StudyComparison {
   double t0 = -HUGE_VAL, t1 = HUGE_VAL;  // window, reference time units
   std::optional<double> arrival;    // threshold (reference value units) for arrival times
   std::string label;                // display name of the reference (default: the column)
+  // The reference columns, read and validated once when the study file is parsed.
+  TimeSeries ref, ref_low, ref_high;  // ref_low/ref_high empty without a band
 };
 
 // Fields of a comparison a check can use ("p2.band_fraction"): those of SeriesComparison (t_begin and
