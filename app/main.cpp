@@ -23,6 +23,10 @@ Usage:
       Run a case. --set overrides any key of the case file (repeatable), e.g.
         --set discretisation.nx=50 --set time.end=0.2 --set correction.type=none
       Output: one HDF5 file (default: CASE.h5 in the working directory).
+  fvpm resume RUN.h5 [--set time.end=VALUE] [--quiet]
+      Continue a run in its own file from its last snapshot: a completed run to a later
+      time.end, or a run that was killed (outputs after its last snapshot are discarded).
+      Bit-identical to an uninterrupted run. Only time.end may be changed.
   fvpm study STUDY.toml [--out DIR] [--jobs N] [--no-figures] [--dry-run] [--reuse]
       Run a study (a sweep of runs of one case, README.md "Studies"): each run is a separate
       `fvpm run` process (at most N at a time, default 1) writing DIR/runs/NAME.h5; then
@@ -95,6 +99,28 @@ int main(int argc, char** argv) {
     }
     if (rc.case_file.empty()) return usage_error("run needs a case file");
     return fvpm::run_command(rc);
+  }
+  if (cmd == "resume") {
+    fvpm::ResumeCommand rc;
+    for (std::size_t k = 1; k < args.size(); ++k) {
+      const std::string& a = args[k];
+      if (a == "--set") {
+        if (++k >= args.size()) return usage_error("--set needs time.end=value");
+        rc.overrides.push_back(args[k]);
+      } else if (a.rfind("--set=", 0) == 0) {
+        rc.overrides.push_back(a.substr(6));
+      } else if (a == "--quiet") {
+        rc.quiet = true;
+      } else if (!a.empty() && a[0] == '-') {
+        return usage_error("unknown resume option '" + a + "'");
+      } else if (rc.file.empty()) {
+        rc.file = a;
+      } else {
+        return usage_error("more than one run file given ('" + rc.file + "', '" + a + "')");
+      }
+    }
+    if (rc.file.empty()) return usage_error("resume needs a run file (.h5)");
+    return fvpm::resume_command(rc);
   }
   if (cmd == "study") {
     fvpm::StudyCommand sc;

@@ -1,6 +1,9 @@
 #include "app/run.hpp"
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include <algorithm>
 #include <chrono>
@@ -11,6 +14,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "app/run_file.hpp"
 #include "app/simulation.hpp"
 #include "solver/hdf5_writer.hpp"
 #include "verification/profiles.hpp"
@@ -21,7 +25,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-void write_snapshot(RunWriter& w, int index, Simulation& sim) {
+// bound: Solver::correction_speed_bound() just before the output's refresh(); with step, dt and
+// the series row count it is what `fvpm resume` needs to continue bit for bit.
+void write_snapshot(RunWriter& w, int index, Simulation& sim, double bound) {
   const Solver& s = *sim.solver;
   const auto& st = s.state();
   const auto& pr = s.primitives();
@@ -37,7 +43,12 @@ void write_snapshot(RunWriter& w, int index, Simulation& sim) {
                     {"pressure", pr.p.data(), N, 1},
                     {"density", pr.rho.data(), N, 1},
                     {"volume", st.volume.data(), N, 1},
-                    {"mass", st.mass.data(), N, 1}});
+                    {"mass", st.mass.data(), N, 1},
+                    {"momentum", st.momentum.data(), N, 2}},
+                   {{"step", double(s.steps())},
+                    {"dt", s.last_dt()},
+                    {"correction_speed_bound", bound},
+                    {"series_rows", double(w.series_length())}});
 }
 
 // /profiles/NNNNNN/<line>/coordinate and /value: the case's probe lines (e.g. cavity centre lines),
@@ -83,6 +94,115 @@ std::string hms(double s) {
   return b;
 }
 
+namespace {
+
+// Time loop from the solver's current state to the end time; out_index outputs are already in
+// the file (0 for a new run). wall_before: wall time of the earlier parts of the run (fvpm resume).
+int advance(Simulation& sim, RunWriter& writer, int out_index, const std::string& out, bool quiet, double wall_before) {
+  Solver& s = *sim.solver;
+  const RunSettings& rs = sim.settings;
+  const auto wall0 = Clock::now();
+  const double t_start = s.time();
+  const long steps_start = s.steps();
+  auto do_output = [&](bool snapshot) {
+    const double bound = s.correction_speed_bound();
+    s.refresh();
+    writer.append_series(output_series(sim));
+    if (snapshot) write_snapshot(writer, out_index, sim, bound);
+    write_profiles(writer, out_index, sim);
+    write_events(writer, s);  // at every output, so that a killed run keeps them
+    ++out_index;
+  };
+  if (out_index == 0) do_output(true);
+
+  // The next output and series times, accumulated exactly as in an uninterrupted run.
+  const double eps = 1e-12 * std::max(1.0, rs.end);
+  double next_out = rs.output_interval;
+  while (next_out <= s.time() + eps) next_out += rs.output_interval;
+  double next_series = rs.series_interval;
+  while (next_series <= s.time() + eps) next_series += rs.series_interval;
+
+  const bool tty = isatty(fileno(stderr));
+  auto last_print = Clock::now();
+  Health health;
+  while (s.time() < rs.end - eps) {
+    const double target = std::min({next_out, next_series, rs.end});
+    health = s.step(target - s.time());
+    if (!health.ok) break;
+    const bool last = s.time() >= rs.end - eps;
+    if (s.time() >= next_out - eps || last) {
+      do_output(rs.snapshots || last);
+      next_out += rs.output_interval;
+    } else if (s.time() >= next_series - eps) {
+      s.refresh();
+      writer.append_series(output_series(sim));
+    }
+    while (next_series <= s.time() + eps) next_series += rs.series_interval;
+    const auto now = Clock::now();
+    if (!quiet && std::chrono::duration<double>(now - last_print).count() > (tty ? 0.5 : 30.0)) {
+      last_print = now;
+      const double el = std::chrono::duration<double>(now - wall0).count();
+      const double eta = el / std::max(s.time() - t_start, 1e-300) * (rs.end - s.time());
+      char line[256];
+      std::snprintf(line, sizeof line, "step %ld  t %.5g / %.5g  dt %.3e  N %d  wall %s  ETA %s", s.steps(),
+                    s.time() / sim.flow_case->time_scale(), rs.end / sim.flow_case->time_scale(), s.last_dt(),
+                    s.size(), hms(wall_before + el).c_str(), hms(eta).c_str());
+      if (tty) std::fprintf(stderr, "\r%-100s", line);
+      else std::fprintf(stderr, "%s\n", line);
+    }
+  }
+  if (!quiet && tty) std::fprintf(stderr, "\r%-100s\r", "");
+  const double segment = std::chrono::duration<double>(Clock::now() - wall0).count();
+  writer.set_root_attribute("wall_time", wall_before + segment);
+  write_events(writer, s);
+  if (!quiet && !s.void_events().empty()) {
+    const auto& e = s.void_events().front();
+    std::fprintf(stderr, "fvpm: %zu steps with a tolerated numerical void; first at t = %.5g, (%.4g, %.4g)\n",
+                 s.void_events().size(), e.t / sim.flow_case->time_scale(), e.position.x(), e.position.y());
+  }
+  writer.set_root_attribute("steps", double(s.steps()));
+
+  if (!health.ok) {
+    // The solver kept the last good state: store it, then record why the run stopped.
+    do_output(true);
+    writer.set_root_attribute("status", "failed");
+    writer.set_root_attribute("failure_reason", health.reason);
+    writer.set_root_attribute("failure_time", s.time() / sim.flow_case->time_scale());
+    writer.set_root_attribute("failure_step", double(s.steps()));
+    std::fprintf(stderr,
+                 "fvpm: run stopped at t = %.6g (step %ld): %s\n"
+                 "fvpm: %d outputs kept in %s (the last is the last good state)\n",
+                 s.time() / sim.flow_case->time_scale(), s.steps(), health.reason.c_str(), out_index, out.c_str());
+    return kExitBreakdown;
+  }
+  writer.set_root_attribute("status", "completed");
+  if (!quiet) {
+    const auto series = output_series(sim);
+    std::printf("fvpm: %s with correction '%s': %d particles, %ld steps to t = %.6g in %s (%.3g particle-steps/s)\n",
+                sim.flow_case->type().c_str(), sim.correction_type.c_str(), s.size(), s.steps(),
+                s.time() / sim.flow_case->time_scale(), hms(wall_before + segment).c_str(),
+                segment > 0 ? double(s.size()) * double(s.steps() - steps_start) / segment : 0.0);
+    for (const auto& [k, v] : series)
+      if (k.rfind("error_", 0) == 0 || k == "kinetic_energy" || k == "max_speed" || k == "min_spacing" ||
+          k == "total_mass")
+        std::printf("  %-20s %.6g\n", k.c_str(), v);
+    std::printf("fvpm: output written to %s\n", out.c_str());
+  }
+  return kExitOk;
+}
+
+// Root attributes pid and host: the process writing a running file (fvpm resume refuses to
+// continue a file whose writer is still alive).
+void mark_writer(RunWriter& w) {
+  char host[256] = {0};
+  gethostname(host, sizeof host - 1);
+  w.set_root_attribute("pid", double(getpid()));
+  w.set_root_attribute("host", std::string(host));
+  w.set_root_attribute("status", "running");
+}
+
+}  // namespace
+
 int run_command(const RunCommand& cmd) {
   std::optional<Simulation> loaded;
   try {
@@ -97,10 +217,8 @@ int run_command(const RunCommand& cmd) {
   if (out.empty()) out = std::filesystem::path(cmd.case_file).stem().string() + ".h5";
 
   Solver& s = *sim.solver;
-  const RunSettings& rs = sim.settings;
-  const auto wall0 = Clock::now();
   try {
-    RunWriter writer(out, {{"schema_version", "1"},
+    RunWriter writer(out, {{"schema_version", "2"},
                            {"code_version", FVPM_VERSION},
                            {"case_type", sim.flow_case->type()},
                            {"correction_type", sim.correction_type},
@@ -114,92 +232,167 @@ int run_command(const RunCommand& cmd) {
     writer.set_root_attribute("reference_length", sim.flow_case->reference_length());
     writer.set_root_attribute("density", s.eos().rho0);
     writer.set_root_attribute("gravity", sim.flow_case->body_force(0.0).norm());
-
-    int out_index = 0;
-    auto do_output = [&](bool snapshot) {
-      s.refresh();
-      writer.append_series(output_series(sim));
-      if (snapshot) write_snapshot(writer, out_index, sim);
-      write_profiles(writer, out_index, sim);
-      ++out_index;
-    };
-    do_output(true);
-    double next_series = rs.series_interval;
-
-    const bool tty = isatty(fileno(stderr));
-    auto last_print = Clock::now();
-    double next_out = rs.output_interval;
-    const double eps = 1e-12 * std::max(1.0, rs.end);
-    Health health;
-    while (s.time() < rs.end - eps) {
-      const double target = std::min({next_out, next_series, rs.end});
-      health = s.step(target - s.time());
-      if (!health.ok) break;
-      const bool last = s.time() >= rs.end - eps;
-      if (s.time() >= next_out - eps || last) {
-        do_output(rs.snapshots || last);
-        next_out += rs.output_interval;
-      } else if (s.time() >= next_series - eps) {
-        s.refresh();
-        writer.append_series(output_series(sim));
-      }
-      while (next_series <= s.time() + eps) next_series += rs.series_interval;
-      const auto now = Clock::now();
-      if (!cmd.quiet && std::chrono::duration<double>(now - last_print).count() > (tty ? 0.5 : 30.0)) {
-        last_print = now;
-        const double el = std::chrono::duration<double>(now - wall0).count();
-        const double eta = el / std::max(s.time(), 1e-300) * (rs.end - s.time());
-        char line[256];
-        std::snprintf(line, sizeof line, "step %ld  t %.5g / %.5g  dt %.3e  N %d  wall %s  ETA %s", s.steps(),
-                      s.time() / sim.flow_case->time_scale(), rs.end / sim.flow_case->time_scale(), s.last_dt(),
-                      s.size(), hms(el).c_str(), hms(eta).c_str());
-        if (tty) std::fprintf(stderr, "\r%-100s", line);
-        else std::fprintf(stderr, "%s\n", line);
-      }
-    }
-    if (!cmd.quiet && tty) std::fprintf(stderr, "\r%-100s\r", "");
-    const double wall = std::chrono::duration<double>(Clock::now() - wall0).count();
-    writer.set_root_attribute("wall_time", wall);
-    write_events(writer, s);
-    if (!cmd.quiet && !s.void_events().empty()) {
-      const auto& e = s.void_events().front();
-      std::fprintf(stderr, "fvpm: %zu steps with a tolerated numerical void; first at t = %.5g, (%.4g, %.4g)\n",
-                   s.void_events().size(), e.t / sim.flow_case->time_scale(), e.position.x(), e.position.y());
-    }
-    writer.set_root_attribute("steps", double(s.steps()));
-
-    if (!health.ok) {
-      // The solver kept the last good state: store it, then record why the run stopped.
-      do_output(true);
-      writer.set_root_attribute("status", "failed");
-      writer.set_root_attribute("failure_reason", health.reason);
-      writer.set_root_attribute("failure_time", s.time() / sim.flow_case->time_scale());
-      writer.set_root_attribute("failure_step", double(s.steps()));
-      std::fprintf(stderr,
-                   "fvpm: run stopped at t = %.6g (step %ld): %s\n"
-                   "fvpm: %d outputs kept in %s (the last is the last good state)\n",
-                   s.time() / sim.flow_case->time_scale(), s.steps(), health.reason.c_str(), out_index,
-                   out.c_str());
-      return kExitBreakdown;
-    }
-    writer.set_root_attribute("status", "completed");
-    if (!cmd.quiet) {
-      const auto series = output_series(sim);
-      std::printf("fvpm: %s with correction '%s': %d particles, %ld steps to t = %.6g in %s (%.3g particle-steps/s)\n",
-                  sim.flow_case->type().c_str(), sim.correction_type.c_str(), s.size(), s.steps(),
-                  s.time() / sim.flow_case->time_scale(), hms(wall).c_str(),
-                  wall > 0 ? double(s.size()) * s.steps() / wall : 0.0);
-      for (const auto& [k, v] : series)
-        if (k.rfind("error_", 0) == 0 || k == "kinetic_energy" || k == "max_speed" || k == "min_spacing" ||
-            k == "total_mass")
-          std::printf("  %-20s %.6g\n", k.c_str(), v);
-      std::printf("fvpm: output written to %s\n", out.c_str());
-    }
+    mark_writer(writer);
+    return advance(sim, writer, 0, out, cmd.quiet, 0.0);
   } catch (const std::exception& e) {
     std::cerr << "\nfvpm: error: " << e.what() << "\n";
     return kExitError;
   }
-  return kExitOk;
+}
+
+namespace {
+
+// Rebuilds the solver state of a stored snapshot (ResumeError naming the file on a missing field).
+struct ResumeError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+const Snapshot::Data& field(const Snapshot& snap, const std::string& file, const std::string& name, int N, int cols) {
+  const auto it = snap.fields.find(name);
+  char where[64];
+  std::snprintf(where, sizeof where, "/snapshots/%06d/", snap.index);
+  if (it == snap.fields.end()) throw ResumeError(file + ": " + where + name + " is missing");
+  if (it->second.rows != std::size_t(N) || it->second.cols != std::size_t(cols))
+    throw ResumeError(file + ": " + where + name + " has shape (" + std::to_string(it->second.rows) + ", " +
+                      std::to_string(it->second.cols) + "), expected (" + std::to_string(N) + ", " +
+                      std::to_string(cols) + ")");
+  return it->second;
+}
+
+bool process_alive(double pid) {
+  if (!(pid > 0)) return false;
+  return kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM;
+}
+
+}  // namespace
+
+int resume_command(const ResumeCommand& cmd) {
+  const std::string& file = cmd.file;
+  RunFile rf;
+  try {
+    if (!std::filesystem::exists(file)) throw ResumeError(file + ": no such file");
+    rf = read_run_file(file);
+  } catch (const std::exception& e) {
+    std::cerr << "fvpm: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  auto bad = [&](const std::string& why) {
+    std::cerr << "fvpm: error: " << file << ": " << why << "\n";
+    return kExitBadInput;
+  };
+  for (const std::string& o : cmd.overrides)
+    if (o.rfind("time.end=", 0) != 0)
+      return bad("resume can only change time.end (got '" + o +
+                 "'); any other key would make the continued run a different one");
+  const std::string status = rf.text_or("status", "");
+  if (status == "failed")
+    return bad("the run failed at t = " + std::to_string(rf.number_or("failure_time", NAN)) + " (" +
+               rf.text_or("failure_reason", "?") + "); resuming would repeat the breakdown");
+  if (status == "running") {
+    char host[256] = {0};
+    gethostname(host, sizeof host - 1);
+    if (rf.text_or("host", "") == host && process_alive(rf.number_or("pid", -1)))
+      return bad("status is 'running' and its writer (process " +
+                 std::to_string(static_cast<long>(rf.number_or("pid", -1))) + ") is still alive");
+  } else if (status != "completed") {
+    return bad("status '" + status + "' (expected completed, or running for a killed run)");
+  }
+  const std::string text = rf.text_or("case_file", "");
+  if (text.empty()) return bad("no 'case_file' attribute (the resolved case text) to continue from");
+
+  std::optional<Simulation> loaded;
+  try {
+    loaded.emplace(load_simulation_from_string(text, file + " (attribute case_file)", cmd.overrides));
+  } catch (const ConfigError& e) {
+    std::cerr << "fvpm: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  Simulation& sim = *loaded;
+  Solver& s = *sim.solver;
+  const int N = s.size();
+  Snapshot snap;
+  std::vector<VoidEvent> events;
+  ParticleState st;
+  double step = 0, dt = 0, bound = 0, rows = 0;
+  std::vector<std::string> notes;
+  try {
+    const int last = last_snapshot_index(file);
+    if (last < 0) throw ResumeError(file + ": no snapshot to continue from");
+    snap = read_snapshot(file, last);
+    const double t = snap.attributes.at("time");
+    const double eps = 1e-12 * std::max(1.0, sim.settings.end);
+    if (t >= sim.settings.end - eps)
+      throw ResumeError(file + ": the last snapshot is at t = " + std::to_string(t / sim.flow_case->time_scale()) +
+                        ", not before time.end = " + std::to_string(sim.settings.end / sim.flow_case->time_scale()) +
+                        " (set a later one with --set time.end=...)");
+    st.resize(N);
+    const auto& x = field(snap, file, "position", N, 2);
+    const auto& m = field(snap, file, "mass", N, 1);
+    const auto& v = field(snap, file, "volume", N, 1);
+    std::copy(x.values.begin(), x.values.end(), st.x.data());
+    std::copy(m.values.begin(), m.values.end(), st.mass.data());
+    std::copy(v.values.begin(), v.values.end(), st.volume.data());
+    if (snap.fields.count("momentum")) {
+      const auto& p = field(snap, file, "momentum", N, 2);
+      std::copy(p.values.begin(), p.values.end(), st.momentum.data());
+    } else {  // schema 1: momentum = mass * velocity (round-off differences from the original run)
+      const auto& u = field(snap, file, "velocity", N, 2);
+      for (int i = 0; i < N; ++i) st.momentum.col(i) = st.mass[i] * Vec2(u.values[2 * i], u.values[2 * i + 1]);
+      notes.push_back("no momentum dataset (schema 1): momentum = mass x velocity");
+    }
+    // Rows of /series/ written up to and including this snapshot's output.
+    const auto& times = rf.series.count("time") ? rf.series.at("time") : std::vector<double>{};
+    if (snap.attributes.count("series_rows")) {
+      rows = snap.attributes.at("series_rows");
+    } else {
+      rows = 0;
+      while (rows < double(times.size()) && times[std::size_t(rows)] <= t + eps) ++rows;
+      notes.push_back("series rows counted from /series/time");
+    }
+    if (rows < 1 || rows > double(times.size()) || std::abs(times[std::size_t(rows) - 1] - t) > eps)
+      throw ResumeError(file + ": /series/time does not hold the snapshot time at row " + std::to_string(rows));
+    auto series_at = [&](const char* name) {
+      const auto it = rf.series.find(name);
+      return it == rf.series.end() ? 0.0 : it->second[std::size_t(rows) - 1];
+    };
+    step = snap.attributes.count("step") ? snap.attributes.at("step") : series_at("step");
+    dt = snap.attributes.count("dt") ? snap.attributes.at("dt") : series_at("dt");
+    if (snap.attributes.count("correction_speed_bound")) {
+      bound = snap.attributes.at("correction_speed_bound");
+    } else {
+      const auto& d = field(snap, file, "correction_velocity", N, 2);
+      for (int i = 0; i < N; ++i) bound = std::max(bound, std::hypot(d.values[2 * i], d.values[2 * i + 1]));
+      notes.push_back("no correction_speed_bound attribute: taken from the stored correction velocity");
+    }
+    Snapshot::Data et, ep, exy;
+    if (read_dataset(file, "/events/void_time", et) && read_dataset(file, "/events/void_particles", ep) &&
+        read_dataset(file, "/events/void_position", exy))
+      for (std::size_t k = 0; k < et.values.size() && k < ep.values.size() && 2 * k + 1 < exy.values.size(); ++k)
+        if (et.values[k] <= t + eps)
+          events.push_back({et.values[k], int(ep.values[k]), Vec2(exy.values[2 * k], exy.values[2 * k + 1])});
+    s.restore(st, t, std::lround(step), dt, bound, std::move(events));
+  } catch (const std::exception& e) {
+    std::cerr << "fvpm: error: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+
+  try {
+    RunWriter writer(file, RunWriter::Continue{snap.index + 1, std::size_t(rows)});
+    writer.set_root_attribute("case_file", sim.config.resolved_text());
+    writer.set_root_attribute("resumes", rf.number_or("resumes", 0) + 1);
+    writer.set_root_attribute("resumed_from_time", s.time() / sim.flow_case->time_scale());
+    mark_writer(writer);
+    if (!cmd.quiet) {
+      std::fprintf(stderr, "fvpm: resuming %s from output %d at t = %.6g (step %ld) to t = %.6g\n", file.c_str(),
+                   snap.index, s.time() / sim.flow_case->time_scale(), s.steps(),
+                   sim.settings.end / sim.flow_case->time_scale());
+      for (const auto& n : notes) std::fprintf(stderr, "fvpm: note: %s; not bit-identical to an uninterrupted run\n", n.c_str());
+    }
+    return advance(sim, writer, snap.index + 1, file, cmd.quiet, rf.number_or("wall_time", 0.0));
+  } catch (const std::exception& e) {
+    std::cerr << "\nfvpm: error: " << e.what() << "\n";
+    return kExitError;
+  }
 }
 
 int bench_command(const std::vector<int>& sizes, int steps, const std::string& correction) {

@@ -1,4 +1,4 @@
-// `fvpm run`: run a case to its end time, writing one HDF5 file (schema in README.md).
+// `fvpm run`: run a case to its end time, writing one HDF5 file (schema in README.md); `fvpm resume`.
 #pragma once
 
 #include <string>
@@ -15,6 +15,17 @@ struct RunCommand {
 
 // Returns the process exit status (app/simulation.hpp, ExitStatus).
 int run_command(const RunCommand& cmd);
+
+// `fvpm resume FILE.h5`: continue a run in its own file from its last snapshot (a completed run to
+// a later time.end, or a run that was killed). Only time.end may be overridden. Outputs written
+// after the last snapshot are discarded; the continuation is bit-identical to an uninterrupted
+// run when the file has schema version 2 and the resume point is an output time.
+struct ResumeCommand {
+  std::string file;
+  std::vector<std::string> overrides;
+  bool quiet = false;
+};
+int resume_command(const ResumeCommand& cmd);
 
 // Seconds as HH:MM:SS ("--:--:--" if unknown): the progress lines of fvpm run and fvpm study.
 std::string hms(double seconds);

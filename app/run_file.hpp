@@ -1,5 +1,6 @@
-// Reading back what `fvpm run` wrote (README.md, "Output"): the root attributes and the /series/
-// time histories. Snapshots and profiles are read by the figure script (h5py).
+// Reading back what `fvpm run` wrote (README.md, "Output"): the root attributes, the /series/
+// time histories, and single snapshots and datasets (for `fvpm resume`). The figure scripts read
+// the files with h5py.
 #pragma once
 
 #include <map>
@@ -20,5 +21,22 @@ struct RunFile {
 
 // Throws std::runtime_error naming the file if it cannot be read as an HDF5 run file.
 RunFile read_run_file(const std::string& path);
+
+struct Snapshot {
+  int index = -1;
+  std::map<std::string, double> attributes;  // time, and step, series_rows, ... where written
+  struct Data {
+    std::size_t rows = 0, cols = 1;
+    std::vector<double> values;  // row-major
+  };
+  std::map<std::string, Data> fields;
+};
+
+// Highest /snapshots/NNNNNN index, or -1 if there is none.
+int last_snapshot_index(const std::string& path);
+// Reads /snapshots/%06d (every dataset and numeric attribute). Throws naming the file if missing.
+Snapshot read_snapshot(const std::string& path, int index);
+// Reads a dataset of doubles at an absolute path; false if it does not exist.
+bool read_dataset(const std::string& path, const std::string& dataset, Snapshot::Data& out);
 
 }  // namespace fvpm

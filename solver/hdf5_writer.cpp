@@ -233,6 +233,56 @@ RunWriter::RunWriter(std::string path, const std::vector<std::pair<std::string, 
   s.finish();
 }
 
+namespace {
+herr_t collect_name(hid_t, const char* name, const H5L_info_t*, void* data) {
+  static_cast<std::vector<std::string>*>(data)->push_back(name);
+  return 0;
+}
+
+// Names of the links in the group at abs_path (empty if the group does not exist).
+std::vector<std::string> link_names(const Session& s, const std::string& abs_path) {
+  std::vector<std::string> names;
+  if (!s.exists(abs_path)) return names;
+  Handle g = s.handle(H5Gopen2(s.file(), abs_path.c_str(), H5P_DEFAULT), H5Gclose, "cannot open group '" + abs_path + "'");
+  hsize_t idx = 0;
+  s.ok(H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, &idx, collect_name, &names),
+       "cannot list group '" + abs_path + "'");
+  s.close(g, "group '" + abs_path + "'");
+  return names;
+}
+
+// Output index of a "NNNNNN" group name, or -1.
+int output_index(const std::string& name) {
+  if (name.size() != 6 || name.find_first_not_of("0123456789") != std::string::npos) return -1;
+  return std::stoi(name);
+}
+}  // namespace
+
+RunWriter::RunWriter(std::string path, Continue keep) : path_(std::move(path)) {
+  if (keep.outputs < 1) fail_early(path_, "a continued run must keep at least its first output");
+  Session s(path_, Session::Mode::open);
+  for (const char* group : {"/snapshots", "/profiles"})
+    for (const std::string& name : link_names(s, group))
+      if (output_index(name) >= keep.outputs) s.remove_if_exists(std::string(group) + "/" + name, false);
+  const hsize_t rows = keep.series_rows;
+  for (const std::string& name : link_names(s, "/series")) {
+    const std::string ds_path = "/series/" + name;
+    const std::string what = "series '" + ds_path + "'";
+    Handle dset = s.handle(H5Dopen2(s.file(), ds_path.c_str(), H5P_DEFAULT), H5Dclose, "cannot open " + what);
+    Handle space = s.handle(H5Dget_space(dset.get()), H5Sclose, "cannot get dataspace of " + what);
+    hsize_t n = 0;
+    if (H5Sget_simple_extent_ndims(space.get()) != 1) s.fail(what + " is not one-dimensional");
+    s.ok(H5Sget_simple_extent_dims(space.get(), &n, nullptr), "cannot read the length of " + what);
+    if (n < rows) s.fail(what + " has " + std::to_string(n) + " rows, fewer than the " + std::to_string(rows) + " kept");
+    if (n > rows) s.ok(H5Dset_extent(dset.get(), &rows), "cannot shorten " + what);
+    s.close(space, "dataspace of " + what);
+    s.close(dset, what);
+    series_names_.push_back(name);
+  }
+  s.finish();
+  rows_ = keep.series_rows;
+}
+
 void RunWriter::set_root_attribute(const std::string& name, const std::string& value) {
   Session s(path_, Session::Mode::open);
   s.write_string_attribute(s.file(), name, value);
@@ -245,7 +295,8 @@ void RunWriter::set_root_attribute(const std::string& name, double value) {
   s.finish();
 }
 
-void RunWriter::write_snapshot(int index, double time, const std::vector<Field>& fields) {
+void RunWriter::write_snapshot(int index, double time, const std::vector<Field>& fields,
+                               const std::vector<std::pair<std::string, double>>& attributes) {
   if (index < 0 || index > 999999) fail_early(path_, "snapshot index " + std::to_string(index) + " out of range");
   for (std::size_t i = 0; i < fields.size(); ++i) {
     const std::string& name = fields[i].name;
@@ -254,6 +305,9 @@ void RunWriter::write_snapshot(int index, double time, const std::vector<Field>&
     for (std::size_t j = 0; j < i; ++j)
       if (fields[j].name == name) fail_early(path_, "duplicate snapshot field name '" + name + "'");
   }
+  for (const auto& attribute : attributes)
+    if (attribute.first.empty() || attribute.first == "time")
+      fail_early(path_, "invalid snapshot attribute name '" + attribute.first + "'");
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, "/snapshots/%06d", index);
   const std::string group_path = buffer;
@@ -264,6 +318,7 @@ void RunWriter::write_snapshot(int index, double time, const std::vector<Field>&
   Handle group = s.handle(H5Gcreate2(s.file(), group_path.c_str(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Gclose,
                           "cannot create group '" + group_path + "'");
   s.write_double_attribute(group.get(), "time", time);
+  for (const auto& [name, value] : attributes) s.write_double_attribute(group.get(), name, value);
   for (const Field& field : fields) s.write_field(group.get(), field.name, field, lcpl.get());
   s.close(group, "group '" + group_path + "'");
   s.close(lcpl, "link property list");

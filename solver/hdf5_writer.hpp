@@ -4,6 +4,7 @@
 //   /snapshots/NNNNNN  attribute time; datasets (N) or (N x 2), row-major doubles
 //   /series/<name>   1-D extendible datasets, one entry per append_series() call
 //   /<group>/<name>  free-form datasets via write_dataset() (e.g. /profiles)
+//   Snapshot groups may carry further numeric attributes (write_snapshot()'s attributes).
 //
 // Crash safety: the file is opened, written, flushed and closed inside every call,
 // so a process killed between calls leaves a readable file holding every completed
@@ -28,11 +29,23 @@ class RunWriter {
   // Creates (truncates) the file, writes the string root attributes, creates /snapshots and /series.
   RunWriter(std::string path, const std::vector<std::pair<std::string, std::string>>& root_attributes);
 
+  // Re-opens an existing run file to continue it (`fvpm resume`): keeps the first `outputs`
+  // outputs (snapshots and profiles 0 .. outputs-1) and the first `series_rows` rows of every
+  // /series/ dataset, and deletes whatever was written after them (by a run killed between two
+  // outputs). Root attributes are left as they are.
+  struct Continue {
+    explicit Continue(int outputs_kept, std::size_t rows_kept) : outputs(outputs_kept), series_rows(rows_kept) {}
+    int outputs;
+    std::size_t series_rows;
+  };
+  RunWriter(std::string path, Continue keep);
+
   void set_root_attribute(const std::string& name, const std::string& value);
   void set_root_attribute(const std::string& name, double value);
 
-  // Writes /snapshots/%06d with attribute "time" and one dataset per field.
-  void write_snapshot(int index, double time, const std::vector<Field>& fields);
+  // Writes /snapshots/%06d with attribute "time", the given numeric attributes and one dataset per field.
+  void write_snapshot(int index, double time, const std::vector<Field>& fields,
+                      const std::vector<std::pair<std::string, double>>& attributes = {});
 
   // Appends one row to every /series/<name>. Names first seen later are back-filled with NaN;
   // names missing from a later call get NaN for that row. All series keep equal length.

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace fvpm {
 
@@ -272,6 +273,23 @@ void Solver::refresh() {
   diag_.max_correction = N ? mag.maxCoeff() / U_ : 0.0;
   diag_.mean_correction = N ? mag.mean() / U_ : 0.0;
   diag_.cap_fraction = N ? double(at_cap) / N : 0.0;
+}
+
+void Solver::restore(const ParticleState& state, double t, long steps, double last_dt, double correction_speed_bound,
+                     std::vector<VoidEvent> void_events) {
+  if (state.size() != size() || state.mass.size() != size() || state.volume.size() != size() ||
+      state.momentum.cols() != size())
+    throw std::invalid_argument("Solver::restore: the stored state has " + std::to_string(state.size()) +
+                                " particles, the case has " + std::to_string(size()));
+  state_ = state;
+  t_ = t;
+  steps_ = steps;
+  dt_ = last_dt;
+  max_delta_ = correction_speed_bound;
+  void_events_ = std::move(void_events);
+  move_walls(t_);
+  update_primitives(state_);
+  refresh();
 }
 
 std::vector<double> Solver::geometric_volume() {

@@ -58,6 +58,16 @@ class Solver {
   // Geometric volumes at the current state (exact, for diagnostics).
   std::vector<double> geometric_volume();
 
+  // Continue from a stored state (`fvpm resume`): the conserved fields, the time, step count and
+  // last step, the correction-speed bound of the CFL estimate as it was just before that output's
+  // refresh() (correction_speed_bound()), and the void events so far. Ends with refresh(), as an
+  // output does, so a run resumed from output k repeats the uninterrupted run bit for bit.
+  // Throws std::invalid_argument if the particle count differs from the case's.
+  void restore(const ParticleState& state, double t, long steps, double last_dt, double correction_speed_bound,
+               std::vector<VoidEvent> void_events);
+  // max |delta| entering stable_dt() (from the last step, or the last refresh()).
+  double correction_speed_bound() const { return max_delta_; }
+
   double time() const { return t_; }
   long steps() const { return steps_; }
   double last_dt() const { return dt_; }

@@ -9,6 +9,7 @@
 #include <vector>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -157,4 +158,161 @@ TEST_F(Cli, LagrangianBreakdownStopsCleanlyAndKeepsOutputs) {
   H5Dclose(d);
   for (double x : v) ASSERT_TRUE(std::isfinite(x));
   H5Fclose(f);
+}
+
+namespace {
+
+// All datasets of a run file as name -> values (snapshots and series), for bitwise comparison.
+std::map<std::string, std::vector<double>> all_datasets(const std::string& path) {
+  std::map<std::string, std::vector<double>> out;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return out;
+  struct Ctx {
+    hid_t f;
+    std::map<std::string, std::vector<double>>* out;
+  } ctx{f, &out};
+  H5Ovisit(
+      f, H5_INDEX_NAME, H5_ITER_INC,
+      [](hid_t loc, const char* name, const H5O_info_t* info, void* data) -> herr_t {
+        if (info->type != H5O_TYPE_DATASET) return 0;
+        auto& c = *static_cast<Ctx*>(data);
+        const hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+        const hid_t sp = H5Dget_space(d);
+        std::vector<double> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(sp)));
+        if (!v.empty()) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+        (*c.out)[name] = std::move(v);
+        H5Sclose(sp);
+        H5Dclose(d);
+        return 0;
+      },
+      &ctx);
+  H5Fclose(f);
+  return out;
+}
+
+void set_string_attribute(const std::string& path, const char* name, const std::string& value) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (H5Aexists(f, name) > 0) H5Adelete(f, name);
+  const hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  const hid_t sp = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(f, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
+  const char* s = value.c_str();
+  H5Awrite(a, t, &s);
+  H5Aclose(a);
+  H5Sclose(sp);
+  H5Tclose(t);
+  H5Fclose(f);
+}
+
+// Every dataset of b equals a's bit for bit, and they have the same datasets.
+void expect_identical(const std::string& a, const std::string& b) {
+  const auto da = all_datasets(a), db = all_datasets(b);
+  ASSERT_FALSE(da.empty());
+  std::vector<std::string> na, nb;
+  for (const auto& kv : da) na.push_back(kv.first);
+  for (const auto& kv : db) nb.push_back(kv.first);
+  ASSERT_EQ(na, nb);
+  for (const auto& [name, v] : da) {
+    const auto& w = db.at(name);
+    ASSERT_EQ(v.size(), w.size()) << name;
+    for (std::size_t k = 0; k < v.size(); ++k)
+      ASSERT_TRUE(v[k] == w[k] || (std::isnan(v[k]) && std::isnan(w[k]))) << name << "[" << k << "]";
+  }
+}
+
+}  // namespace
+
+TEST_F(Cli, ResumedRunIsBitIdenticalToAnUninterruptedOne) {
+  // A cavity (walls, a moving lid, the Fickian correction whose coefficient depends on dt, probe
+  // lines, series between snapshots) run to t = 0.2 in one go, and to 0.1 then resumed to 0.2.
+  const std::string cavity = std::string(FVPM_SOURCE_DIR) + "/cases/lid_driven_cavity.toml";
+  const std::string common = " --set discretisation.nx=16 --set correction.type=lind --set time.output_interval=0.05"
+                             " --set time.series_interval=0.025 --quiet --out ";
+  const std::string whole = (dir / "whole.h5").string(), part = (dir / "part.h5").string();
+  ASSERT_EQ(run("run " + cavity + " --set time.end=0.2" + common + whole).status, 0);
+  ASSERT_EQ(run("run " + cavity + " --set time.end=0.1" + common + part).status, 0);
+  const auto r = run("resume " + part + " --set time.end=0.2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("resuming"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("note:"), std::string::npos) << r.output;  // no fallback was needed
+  expect_identical(whole, part);
+}
+
+TEST_F(Cli, KilledRunResumesFromItsLastSnapshot) {
+  // A run killed after output 2 (snapshots 0-2 and two series rows beyond them on disk, status
+  // still 'running'): resume drops the rows after the snapshot and repeats the rest exactly.
+  const std::string common = " --set discretisation.nx=16 --set correction.type=oger --set time.end=0.04"
+                             " --set time.output_interval=0.01 --set time.series_interval=0.005 --quiet --out ";
+  const std::string whole = (dir / "whole.h5").string(), killed = (dir / "killed.h5").string();
+  ASSERT_EQ(run("run " + case_file() + common + whole).status, 0);
+  ASSERT_EQ(run("run " + case_file() + common + killed).status, 0);
+  {  // Make it look killed between outputs 2 (t = 0.02) and 3 (t = 0.03).
+    const hid_t f = H5Fopen(killed.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    ASSERT_GE(H5Ldelete(f, "/snapshots/000003", H5P_DEFAULT), 0);
+    ASSERT_GE(H5Ldelete(f, "/snapshots/000004", H5P_DEFAULT), 0);
+    const hid_t d = H5Dopen2(f, "/series/time", H5P_DEFAULT);
+    const hsize_t rows = 6;  // t = 0, 0.005, ..., 0.025: one row past the snapshot at 0.02
+    ASSERT_GE(H5Dset_extent(d, &rows), 0);
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  set_string_attribute(killed, "status", "running");
+  // Its writer still alive (this process, on this host): refused.
+  {
+    const hid_t f = H5Fopen(killed.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    const double pid = ::getpid();
+    const hid_t sp = H5Screate(H5S_SCALAR);
+    H5Adelete(f, "pid");
+    const hid_t a = H5Acreate2(f, "pid", H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_DOUBLE, &pid);
+    H5Aclose(a);
+    H5Sclose(sp);
+    H5Fclose(f);
+  }
+  auto r = run("resume " + killed);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("still alive"), std::string::npos) << r.output;
+  {
+    const hid_t f = H5Fopen(killed.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    H5Adelete(f, "pid");
+    H5Fclose(f);
+  }
+  r = run("resume " + killed);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("from output 2"), std::string::npos) << r.output;
+  expect_identical(whole, killed);
+}
+
+TEST_F(Cli, ResumeRejectsWhatItCannotContinue) {
+  const std::string done = (dir / "done.h5").string(), failed = (dir / "failed.h5").string();
+  ASSERT_EQ(run("run " + case_file() + " --set discretisation.nx=16 --set time.end=0.02 --quiet --out " + done).status, 0);
+  const auto before = all_datasets(done);
+  struct Bad {
+    std::string args, message;
+  };
+  for (const Bad& b : std::vector<Bad>{
+           {"resume " + (dir / "missing.h5").string(), "no such file"},
+           {"resume " + done, "not before time.end"},
+           {"resume " + done + " --set time.end=0.01", "not before time.end"},
+           {"resume " + done + " --set correction.type=none", "only change time.end"},
+           {"resume " + done + " --set time.end=abc", "time.end"},
+           {"resume", "needs a run file"},
+       }) {
+    const auto r = run(b.args);
+    EXPECT_EQ(r.status, 2) << b.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(b.message), std::string::npos) << b.args << "\n" << r.output;
+  }
+  // A failed run would repeat its breakdown.
+  fs::copy_file(done, failed);
+  set_string_attribute(failed, "status", "failed");
+  const auto r = run("resume " + failed + " --set time.end=0.04");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("repeat the breakdown"), std::string::npos) << r.output;
+  // The rejected resumes left the completed file as it was.
+  const auto after = all_datasets(done);
+  EXPECT_EQ(before, after);
+  EXPECT_EQ(after.count("snapshots/000000/momentum"), 1u);
 }

@@ -292,6 +292,38 @@ TEST_F(Hdf5WriterTest, SeriesBackFillAndMissingNamesGetNaN) {
   expect_values(m.values, {kNaN, 5.0, kNaN, 4.0}, "mass");
 }
 
+TEST_F(Hdf5WriterTest, ContinueKeepsTheFirstOutputsAndRows) {
+  const std::vector<double> x{1.0, 2.0};
+  {
+    RunWriter w(file().string(), {{"status", "running"}});
+    for (int k = 0; k < 4; ++k) {
+      w.append_series({{"t", 0.1 * k}});
+      w.write_snapshot(k, 0.1 * k, {{"x", x.data(), 2, 1}}, {{"series_rows", double(w.series_length())}});
+      w.write_dataset("/profiles/00000" + std::to_string(k) + "/u", {"u", x.data(), 2, 1});
+    }
+    w.append_series({{"t", 0.35}});  // a row after the last snapshot
+  }
+  RunWriter w(file().string(), RunWriter::Continue{2, 2});  // keep outputs 0, 1 and rows 0, 1
+  EXPECT_EQ(w.series_length(), 2u);
+  w.append_series({{"t", 0.2}, {"e", 7.0}});
+  {
+    auto f = open_file(file());
+    EXPECT_TRUE(path_exists(f, "/snapshots/000001"));
+    EXPECT_FALSE(path_exists(f, "/snapshots/000002"));
+    EXPECT_FALSE(path_exists(f, "/snapshots/000003"));
+    EXPECT_TRUE(path_exists(f, "/profiles/000001/u"));
+    EXPECT_FALSE(path_exists(f, "/profiles/000002"));
+    expect_values(read_dataset(f, "/series/t").values, {0.0, 0.1, 0.2}, "t");
+    expect_values(read_dataset(f, "/series/e").values, {kNaN, kNaN, 7.0}, "e");
+    EXPECT_EQ(read_double_attr(f, "/snapshots/000001", "series_rows"), 2.0);
+    EXPECT_EQ(read_string_attr(f, "/", "status").value, "running");
+  }
+  EXPECT_THROW(RunWriter(file().string(), RunWriter::Continue{1, 9}), std::runtime_error);  // more rows than written
+  EXPECT_THROW(RunWriter(file().string(), RunWriter::Continue{0, 0}), std::runtime_error);
+  EXPECT_THROW(RunWriter((dir_ / "absent.h5").string(), RunWriter::Continue{1, 1}), std::runtime_error);
+  EXPECT_THROW(w.write_snapshot(5, 0.5, {{"x", x.data(), 2, 1}}, {{"time", 1.0}}), std::runtime_error);
+}
+
 TEST_F(Hdf5WriterTest, SeriesManyRowsCrossChunkBoundary) {
   RunWriter w(file().string(), {});
   const std::size_t n = 600;
