@@ -94,20 +94,26 @@ std::string make_figures(const std::string& dir, std::vector<StudyFigure>& figur
   return "";
 }
 
-// --reuse: the run's file ended (completed or failed) and was made from the same resolved case text.
-bool reusable(const std::string& h5, const StudySpec& spec, const StudyRun& run, ProcessOutcome& o) {
+// --reuse: what to do with an existing DIR/runs/NAME.h5 made from the same resolved case text.
+enum class Reuse { rerun, keep, resume };
+
+// keep: the run ended (completed or failed); resume: it was killed (status still 'running') after
+// at least one snapshot, and `fvpm resume` continues it; rerun: anything else.
+Reuse reusable(const std::string& h5, const StudySpec& spec, const StudyRun& run, ProcessOutcome& o) {
   std::error_code ec;
-  if (!fs::exists(h5, ec)) return false;
+  if (!fs::exists(h5, ec)) return Reuse::rerun;
   try {
     const RunFile f = read_run_file(h5);
     const std::string st = f.text_or("status", "");
-    if (st != "completed" && st != "failed") return false;
-    if (f.text_or("case_file", "") != Config::from_file(spec.case_file, run.overrides).resolved_text()) return false;
+    if (f.text_or("case_file", "") != Config::from_file(spec.case_file, run.overrides).resolved_text())
+      return Reuse::rerun;
+    if (st == "running") return last_snapshot_index(h5) >= 0 ? Reuse::resume : Reuse::rerun;
+    if (st != "completed" && st != "failed") return Reuse::rerun;
     o.exit_code = st == "completed" ? kExitOk : kExitBreakdown;
     o.wall_time = f.number_or("wall_time", NAN);
-    return true;
+    return Reuse::keep;
   } catch (const std::exception&) {
-    return false;
+    return Reuse::rerun;
   }
 }
 
@@ -150,24 +156,32 @@ int study_command(const StudyCommand& cmd) {
     fs::create_directories(fs::path(dir) / "runs");
     std::vector<ProcessJob> jobs;
     std::vector<ProcessOutcome> outcomes(runs.size());
-    std::vector<std::size_t> to_run;
+    std::vector<std::size_t> to_run, resumed;
     for (std::size_t k = 0; k < runs.size(); ++k) {
       const StudyRun& r = runs[k];
-      if (cmd.reuse && reusable(dir + "/runs/" + r.name + ".h5", spec, r, outcomes[k])) {
-        std::fprintf(stderr, "reusing %s/runs/%s.h5\n", dir.c_str(), r.name.c_str());
+      const std::string h5 = dir + "/runs/" + r.name + ".h5";
+      const Reuse reuse = cmd.reuse ? reusable(h5, spec, r, outcomes[k]) : Reuse::rerun;
+      if (reuse == Reuse::keep) {
+        std::fprintf(stderr, "reusing %s\n", h5.c_str());
         continue;
       }
       to_run.push_back(k);
       ProcessJob j;
       j.name = r.name;
-      j.argv = {exe, "run", spec.case_file};
-      for (const auto& o : r.overrides) {
-        j.argv.push_back("--set");
-        j.argv.push_back(o);
-      }
-      j.argv.insert(j.argv.end(), {"--out", dir + "/runs/" + r.name + ".h5", "--quiet"});
       j.log = dir + "/runs/" + r.name + ".log";
-      fs::remove(dir + "/runs/" + r.name + ".h5");
+      if (reuse == Reuse::resume) {
+        std::fprintf(stderr, "resuming %s (killed before its end)\n", h5.c_str());
+        j.argv = {exe, "resume", h5, "--quiet"};
+        resumed.push_back(k);
+      } else {
+        j.argv = {exe, "run", spec.case_file};
+        for (const auto& o : r.overrides) {
+          j.argv.push_back("--set");
+          j.argv.push_back(o);
+        }
+        j.argv.insert(j.argv.end(), {"--out", h5, "--quiet"});
+        fs::remove(h5);
+      }
       jobs.push_back(std::move(j));
     }
     // Runs side by side must not each start one OpenMP thread per core: oversubscribed, libgomp's
@@ -184,6 +198,12 @@ int study_command(const StudyCommand& cmd) {
                  runs.size(), spec.case_file.c_str(), jobs.size(), cmd.jobs, dir.c_str());
     const auto ran = run_processes(jobs, cmd.jobs);
     for (std::size_t j = 0; j < to_run.size(); ++j) outcomes[to_run[j]] = ran[j];
+    for (std::size_t k : resumed) {  // the wall time of all its parts
+      try {
+        outcomes[k].wall_time = read_run_file(dir + "/runs/" + runs[k].name + ".h5").number_or("wall_time", NAN);
+      } catch (const std::exception&) {
+      }
+    }
     for (std::size_t k = 0; k < runs.size(); ++k)
       R.runs.push_back(collect_run(spec, runs[k], dir, outcomes[k].exit_code, outcomes[k].signal, outcomes[k].error,
                                    outcomes[k].wall_time));

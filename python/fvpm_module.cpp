@@ -10,6 +10,7 @@
 #include <cstring>
 #include <limits>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -337,6 +338,22 @@ PYBIND11_MODULE(fvpm, m) {
       py::arg("case_file"), py::arg("overrides") = std::vector<std::string>{}, py::arg("out") = "",
       py::arg("quiet") = true,
       "`fvpm run` -> exit status (0 ok, 1 runtime error, 2 bad input, 3 breakdown).");
+  m.def(
+      "resume",
+      [](const std::string& path, std::optional<double> end, bool quiet) {
+        fvpm::ResumeCommand cmd{path, {}, quiet};
+        if (end) {
+          std::ostringstream o;
+          o.precision(17);
+          o << "time.end=" << *end;
+          cmd.overrides.push_back(o.str());
+        }
+        py::gil_scoped_release release;
+        return fvpm::resume_command(cmd);
+      },
+      py::arg("path"), py::arg("end") = py::none(), py::arg("quiet") = true,
+      "`fvpm resume` -> exit status: continue the run in `path` from its last snapshot, to `end` (case time "
+      "units) if given.");
   m.def(
       "open_run", [](const std::string& path) { return py::module_::import("h5py").attr("File")(path, "r"); },
       py::arg("path"), "Open a run's HDF5 output read-only (an h5py.File; schema in README.md).");

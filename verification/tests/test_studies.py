@@ -187,3 +187,16 @@ final = ["error_L1", "nn_cv"]
     mc = json.loads((tmp_path / "b" / "metrics.json").read_text())
     for ra, rc in zip(ma["runs"], mc["runs"]):
         assert ra["final"] == rc["final"], ra["name"]
+    # A run killed after its first outputs (status still 'running', later snapshots and series
+    # rows gone) is continued with `fvpm resume`, to the same numbers.
+    with h5py.File(tmp_path / "b" / "runs" / "oger.h5", "r+") as f:
+        last = sorted(f["snapshots"])[-1]
+        del f["snapshots"][last]
+        f.attrs["status"] = "running"
+        del f.attrs["pid"]
+    d = fvpm_study(study, tmp_path / "b", "--no-figures", "--reuse")
+    assert d.returncode == 0, d.stderr
+    assert "resuming" in d.stderr and "(1 to run)" in d.stderr, d.stderr
+    md = json.loads((tmp_path / "b" / "metrics.json").read_text())
+    for ra, rd in zip(ma["runs"], md["runs"]):
+        assert ra["final"] == rd["final"], ra["name"]
