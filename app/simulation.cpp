@@ -32,6 +32,22 @@ Simulation build(Config cfg, const std::string& source) {
   sim.settings.output_interval = ts * interval;
   sim.settings.series_interval = ts * c.get_double_in("time.series_interval", 0.0, interval, interval, true);
   sim.settings.snapshots = c.get_bool("output.snapshots", true);
+  const double L = fc.reference_length();
+  for (std::size_t r = 0; r < c.table_array_size("regions"); ++r) {
+    const std::string k = "regions." + std::to_string(r) + ".";
+    MonitorRegion reg;
+    reg.name = c.get_string(k + "name");
+    if (reg.name.empty() || reg.name.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789_") != std::string::npos)
+      c.fail(k + "name", "'" + reg.name + "' must be lower-case letters, digits and '_' (it names /series/ entries)");
+    for (const auto& other : sim.settings.regions)
+      if (other.name == reg.name) c.fail(k + "name", "region '" + reg.name + "' is defined twice");
+    const auto box = c.get_double_array(k + "box");
+    if (box.size() != 4 || !(box[0] < box[1]) || !(box[2] < box[3]))
+      c.fail(k + "box", "must be [x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max (units of L)");
+    reg.lo = Vec2(box[0], box[2]) * L;
+    reg.hi = Vec2(box[1], box[3]) * L;
+    sim.settings.regions.push_back(reg);
+  }
   c.check_all_used();
 
   // Domain sanity that the case cannot see from its keys alone.
@@ -154,6 +170,19 @@ std::vector<std::pair<std::string, double>> output_series(Simulation& sim) {
                          {"anisotropy_min", um.anisotropy_min},
                          {"anisotropy_mean", um.anisotropy_mean},
                          {"void_radius", um.void_radius}});
+  if (!sim.settings.regions.empty()) {
+    const std::vector<double> nn =
+        nearest_neighbour_distances(s.geometry(), s.dx(), 2.0 * sim.flow_case->smoothing_length());
+    for (const MonitorRegion& reg : sim.settings.regions) {
+      const RegionMetrics rm = region_metrics(st.x, st.volume, nn, s.correction(), s.reference_velocity(), reg.lo, reg.hi);
+      out.insert(out.end(), {{"particles_" + reg.name, double(rm.particles)},
+                             {"nn_min_" + reg.name, rm.nn_min},
+                             {"nn_cv_" + reg.name, rm.nn_cv},
+                             {"volume_cv_" + reg.name, rm.volume_cv},
+                             {"mean_correction_" + reg.name, rm.mean_correction},
+                             {"max_correction_" + reg.name, rm.max_correction}});
+    }
+  }
   Points ue;
   Scalars pe;
   if (sim.flow_case->exact_solution(st.x, s.time(), ue, pe)) {

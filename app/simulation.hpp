@@ -17,11 +17,19 @@ namespace fvpm {
 // Process exit statuses of `fvpm run`.
 enum ExitStatus : int { kExitOk = 0, kExitError = 1, kExitBadInput = 2, kExitBreakdown = 3 };
 
+// A monitor region (case file [[regions]]): uniformity and correction measures over the particles
+// in a box, written to /series/ as <measure>_<name> (README.md, "Case files").
+struct MonitorRegion {
+  std::string name;
+  Vec2 lo, hi;  // solver units
+};
+
 struct RunSettings {
   double end = 0.0;              // solver time units
   double output_interval = 0.0;  // solver time units (snapshots and profiles)
   double series_interval = 0.0;  // solver time units (/series/, e.g. pressure sensors; <= output_interval)
   bool snapshots = true;         // write particle fields at every output (else first and last only)
+  std::vector<MonitorRegion> regions;
 };
 
 struct Simulation {

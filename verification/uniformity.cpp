@@ -9,6 +9,46 @@
 
 namespace fvpm {
 
+std::vector<double> nearest_neighbour_distances(const Geometry& g, double dx, double R) {
+  const int N = static_cast<int>(g.nl.start.size()) - 1;
+  std::vector<double> nn(std::max(N, 0));
+  for (int i = 0; i < N; ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (int k = g.nl.start[i]; k < g.nl.start[i + 1]; ++k) best = std::min(best, g.nl.xij[k].squaredNorm());
+    nn[i] = std::isfinite(best) ? std::sqrt(best) / dx : 2.0 * R / dx;
+  }
+  return nn;
+}
+
+RegionMetrics region_metrics(const Points& x, const Scalars& V, const std::vector<double>& nn, const Points& delta,
+                             double U, const Vec2& lo, const Vec2& hi) {
+  RegionMetrics m;
+  double s = 0, s2 = 0, v = 0, v2 = 0, d = 0, dmax = 0, nmin = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < x.cols(); ++i) {
+    if (x(0, i) < lo.x() || x(0, i) > hi.x() || x(1, i) < lo.y() || x(1, i) > hi.y()) continue;
+    ++m.particles;
+    s += nn[i];
+    s2 += nn[i] * nn[i];
+    nmin = std::min(nmin, nn[i]);
+    v += V[i];
+    v2 += V[i] * V[i];
+    const double di = delta.col(i).norm() / U;
+    d += di;
+    dmax = std::max(dmax, di);
+  }
+  if (m.particles == 0) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    m.nn_min = m.nn_cv = m.volume_cv = m.mean_correction = m.max_correction = nan;
+    return m;
+  }
+  const double n = m.particles, mean = s / n, vmean = v / n;
+  m.nn_min = nmin;
+  m.nn_cv = std::sqrt(std::max(s2 / n - mean * mean, 0.0)) / mean;
+  m.volume_cv = std::sqrt(std::max(v2 / n - vmean * vmean, 0.0)) / vmean;
+  m.mean_correction = d / n;
+  m.max_correction = dmax;
+  return m;
+}
 
 UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Geometry& g, const Domain& domain,
                                      double dx, double R, bool free_surface_case, const std::vector<char>& surface) {
@@ -19,24 +59,21 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Ge
 
   const CubicSpline W(dx);
   const double rs2 = W.support() * W.support();
-  std::vector<double> nn(N);
+  const std::vector<double> nn = nearest_neighbour_distances(g, dx, R);
   double ks_max = 0, ks_sq = 0, an_min = 1, an_sum = 0;
   int n_int = 0;
   for (int i = 0; i < N; ++i) {
-    double best = std::numeric_limits<double>::infinity();
     double ks = W.W(0.0) * V[i];
     Mat2 T = Mat2::Zero();
     for (int k = g.nl.start[i]; k < g.nl.start[i + 1]; ++k) {
       const Vec2 d = g.nl.xij[k];
       const double r2 = d.squaredNorm();
-      best = std::min(best, r2);
       if (r2 < rs2 && r2 > 0) {
         const double r = std::sqrt(r2);
         ks += W.W(r) * V[g.nl.j[k]];
         T += W.W(r) * (d / r) * (d / r).transpose();
       }
     }
-    nn[i] = std::isfinite(best) ? std::sqrt(best) / dx : 2.0 * R / dx;
     bool interior = !(surface.size() == static_cast<std::size_t>(N) && surface[i]);
     for (const auto& s : domain.segments)
       if (interior && distance_to_segment(x.col(i), s) < 2.0 * dx) interior = false;

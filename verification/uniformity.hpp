@@ -31,4 +31,18 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& volume, con
                                      double dx, double R, bool free_surface_case,
                                      const std::vector<char>& surface);
 
+// Nearest-neighbour distance of every particle, units of dx (2R/dx for a particle without neighbours).
+std::vector<double> nearest_neighbour_distances(const Geometry& g, double dx, double R);
+
+// The same measures restricted to a monitor region (case file [[regions]]): the particles whose
+// centre lies in the box lo <= x <= hi. nn_min, nn_cv and volume_cv as above, over those particles
+// only (their nearest neighbour may lie outside the box); mean and max |delta|/U. With no particle
+// in the box every measure but `particles` is NaN.
+struct RegionMetrics {
+  int particles = 0;
+  double nn_min = 0, nn_cv = 0, volume_cv = 0, mean_correction = 0, max_correction = 0;
+};
+RegionMetrics region_metrics(const Points& x, const Scalars& volume, const std::vector<double>& nn,
+                             const Points& delta, double U, const Vec2& lo, const Vec2& hi);
+
 }  // namespace fvpm

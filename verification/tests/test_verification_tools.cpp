@@ -10,6 +10,7 @@
 #include "verification/error_norms.hpp"
 #include "verification/reference_data.hpp"
 #include "verification/series_compare.hpp"
+#include "verification/uniformity.hpp"
 
 using namespace fvpm;
 namespace fs = std::filesystem;
@@ -175,4 +176,32 @@ TEST(SeriesCompare, ArrivalTimeAndMalformedInput) {
   TimeSeries gap{{0, 1, 2}, {0, NAN, 1}, "ref with a gap"};
   EXPECT_THROW(compare_series(s, gap, 0, 3), std::invalid_argument);  // the reference must be complete
   EXPECT_THROW(compare_series(s, s, 3, 1), std::invalid_argument);    // empty window
+}
+
+TEST(RegionMetrics, KnownAnswersOnALattice) {
+  // A 10 x 10 lattice (spacing 1) with one particle of row 5 displaced by 0.2 along x. The box
+  // [2.5, 5.5] x [4.5, 5.5] holds particles (3..5, 5); their nearest-neighbour distances are given
+  // directly, so the measures are exact.
+  const int n = 10;
+  Points x(2, n * n), delta = Points::Zero(2, n * n);
+  Scalars V = Scalars::Ones(n * n);
+  std::vector<double> nn(n * n, 1.0);
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) x.col(j * n + i) = Vec2(i, j);
+  x(0, 5 * n + 4) += 0.2;
+  nn[5 * n + 4] = 0.8;
+  V[5 * n + 4] = 2.0;
+  delta.col(5 * n + 3) = Vec2(0.3, 0.4);  // |delta| = 0.5
+  const RegionMetrics m = region_metrics(x, V, nn, delta, 2.0, Vec2(2.5, 4.5), Vec2(5.5, 5.5));
+  EXPECT_EQ(m.particles, 3);
+  EXPECT_DOUBLE_EQ(m.nn_min, 0.8);
+  const double mean = (1.0 + 0.8 + 1.0) / 3.0;
+  EXPECT_NEAR(m.nn_cv, std::sqrt((2 * (1 - mean) * (1 - mean) + (0.8 - mean) * (0.8 - mean)) / 3) / mean, 1e-12);
+  const double vm = 4.0 / 3.0;
+  EXPECT_NEAR(m.volume_cv, std::sqrt((2 * (1 - vm) * (1 - vm) + (2 - vm) * (2 - vm)) / 3) / vm, 1e-12);
+  EXPECT_NEAR(m.mean_correction, 0.25 / 3.0, 1e-15);  // 0.5 / U = 0.25 for one of three
+  EXPECT_NEAR(m.max_correction, 0.25, 1e-15);
+  const RegionMetrics empty = region_metrics(x, V, nn, delta, 2.0, Vec2(0.2, 0.2), Vec2(0.8, 0.8));
+  EXPECT_EQ(empty.particles, 0);
+  EXPECT_TRUE(std::isnan(empty.nn_cv) && std::isnan(empty.mean_correction));
 }

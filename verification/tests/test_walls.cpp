@@ -122,6 +122,27 @@ TEST(LidDrivenCavity, BadWallOrientationIsReportedWithItsKey) {
       ConfigError);
 }
 
+TEST(LidDrivenCavity, BadMonitorRegionsAreReportedWithTheirKey) {
+  struct Bad {
+    std::string toml, key;
+  };
+  for (const Bad& b : std::vector<Bad>{
+           {"[[regions]]\nname = \"tip\"\nbox = [0.5, 0.4, 0.0, 1.0]\n", "regions.0.box"},
+           {"[[regions]]\nname = \"tip\"\nbox = [0.0, 1.0, 0.0]\n", "regions.0.box"},
+           {"[[regions]]\nname = \"Tip-1\"\nbox = [0.0, 1.0, 0.0, 1.0]\n", "regions.0.name"},
+           {"[[regions]]\nname = \"a\"\nbox = [0.0, 1.0, 0.0, 1.0]\n[[regions]]\nname = \"a\"\nbox = [0.0, 0.5, 0.0, 0.5]\n",
+            "regions.1.name"},
+           {"[[regions]]\nname = \"a\"\nbox = [0.0, 1.0, 0.0, 1.0]\nsize = 3\n", "regions.0.size"},
+       }) {
+    try {
+      cavity({"discretisation.nx=20"}, b.toml);
+      ADD_FAILURE() << "accepted: " << b.toml;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(e.key(), b.key) << b.toml << e.what();
+    }
+  }
+}
+
 TEST(LidDrivenCavity, Re100At40AgainstGhia) {
   // Re = 100 reaches its steady state within a few L/U; 40^2 with oger to t = 5. Measured
   // (2026-12-14): RMS deviation from Ghia et al. (15 interior stations) u 0.0158, v 0.0167 at t = 5
@@ -150,7 +171,19 @@ TEST(LidDrivenCavity, ComplexGeometryRunsStablyAt50) {
   std::printf("complex cavity 50^2 t=2: min wall distance %.3f dx, nnCV %.4f, corner coverage %.3f R, void events %.0f\n",
               r.series.at("min_wall_distance"), r.series.at("nn_cv"), r.series.at("corner_coverage"),
               r.series.at("void_events"));
+  for (const char* reg : {"baffle_tip", "rough_wall"})
+    std::printf("  region %s: %.0f particles, nnCV %.4f, nn_min %.3f dx, mean |d| %.4f U, max |d| %.4f U\n", reg,
+                r.series.at(std::string("particles_") + reg), r.series.at(std::string("nn_cv_") + reg),
+                r.series.at(std::string("nn_min_") + reg), r.series.at(std::string("mean_correction_") + reg),
+                r.series.at(std::string("max_correction_") + reg));
   EXPECT_EQ(r.series.at("wall_crossings"), 0.0);
   EXPECT_GT(r.series.at("min_wall_distance"), 0.3);
   EXPECT_LT(r.series.at("nn_cv"), 0.12);
+  // Near the tip and along the rough wall the distribution is as regular as elsewhere (measured
+  // 2026-12-15: nnCV 0.069 / 0.083), and the regions hold their share of particles: fluid area of
+  // the box / dx^2 = 117.5 (tip box minus the baffle) and 100 (rough box), within 10 %.
+  EXPECT_LT(r.series.at("nn_cv_baffle_tip"), 0.12);
+  EXPECT_LT(r.series.at("nn_cv_rough_wall"), 0.12);
+  EXPECT_NEAR(r.series.at("particles_baffle_tip"), 117.5, 11.75);
+  EXPECT_NEAR(r.series.at("particles_rough_wall"), 100.0, 10.0);
 }
