@@ -39,11 +39,11 @@ set_tests_properties(study_failed_run_is_a_row PROPERTIES LABELS verification TI
   ENVIRONMENT "FVPM_BINARY=$<TARGET_FILE:fvpm>;FVPM_SOURCE_DIR=${CMAKE_SOURCE_DIR};OMP_NUM_THREADS=1")
 
 foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_methods oscillating_tank_methods
-              dam_break)
+              dam_break lid_driven_cavity_methods_100 lid_driven_cavity_complex_methods)
   add_test(NAME study_${study}
            COMMAND $<TARGET_FILE:fvpm> study ${CMAKE_SOURCE_DIR}/verification/studies/${study}.toml
-                   --out ${CMAKE_BINARY_DIR}/studies/${study})
-  set_tests_properties(study_${study} PROPERTIES LABELS long TIMEOUT 7200)
+                   --out ${CMAKE_BINARY_DIR}/studies/${study} --jobs 2)
+  set_tests_properties(study_${study} PROPERTIES LABELS long TIMEOUT 21600)
 endforeach()
 
 fvpm_test(test_geometry unit test_geometry.cpp)
