@@ -9,6 +9,9 @@
 #include <hdf5.h>
 
 #include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <thread>
 #include <cstdio>
 #include <limits>
 #include <mutex>
@@ -85,9 +88,32 @@ class Session {
 
   Session(const std::string& path, Mode mode) : path_(path) {
     silence_hdf5_errors();
-    const hid_t id = mode == Mode::create ? H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT)
-                                          : H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    file_ = handle(id, H5Fclose, mode == Mode::create ? "cannot create file" : "cannot open file for writing");
+    if (mode == Mode::create) {
+      file_ = handle(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose, "cannot create file");
+      return;
+    }
+    // A reader holding the file open (h5py, a plotting script) keeps an HDF5 file lock, and a
+    // plain open for writing fails at once, which would stop the run. Wait up to ~3 s for it to
+    // close the file, then write without taking the lock (the reader may then see a changing
+    // file; the run and its data are unaffected).
+    hid_t id = H5I_INVALID_HID;
+    for (int attempt = 0; attempt < 30 && id < 0; ++attempt) {
+      id = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+      if (id < 0 && std::filesystem::exists(path)) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      else break;
+    }
+    if (id < 0 && std::filesystem::exists(path)) {
+      Handle fapl = handle(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create file access property list");
+      ok(H5Pset_file_locking(fapl.get(), false, true), "cannot disable file locking");
+      id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get());
+      static std::once_flag warned;
+      if (id >= 0)
+        std::call_once(warned, [&] {
+          std::fprintf(stderr, "\nfvpm: warning: %s is held open by another process; writing without the HDF5 file lock\n",
+                       path.c_str());
+        });
+    }
+    file_ = handle(id, H5Fclose, "cannot open file for writing");
   }
 
   hid_t file() const { return file_.get(); }

@@ -472,4 +472,36 @@ TEST_F(Hdf5WriterTest, FileSurvivesSigkillBetweenCalls) {
   expect_values(read_dataset(f, "/series/e").values, {10.0, 9.5}, "e");
 }
 
+TEST_F(Hdf5WriterTest, AReaderHoldingTheFileOpenDoesNotStopTheWriter) {
+  // h5py (or any HDF5 reader) holding the run file open keeps a file lock; a plain H5Fopen for
+  // writing then fails at once. The writer waits briefly, then writes without the lock.
+  const std::string path = file().string();
+  RunWriter w(path, {{"status", "running"}});
+  w.append_series({{"t", 0.0}});
+  int ready[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0) << "fork failed";
+  if (pid == 0) {  // the reader: open read-only, say so, hold it until killed
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const char c = f >= 0 ? 'y' : 'n';
+    if (::write(ready[1], &c, 1) != 1) ::_exit(2);
+    ::pause();
+    ::_exit(0);
+  }
+  char c = 0;
+  ASSERT_EQ(::read(ready[0], &c, 1), 1);
+  ASSERT_EQ(c, 'y') << "the reader could not open the file";
+  EXPECT_NO_THROW(w.append_series({{"t", 1.0}}));
+  EXPECT_NO_THROW(w.set_root_attribute("status", "completed"));
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, nullptr, 0);
+  ::close(ready[0]);
+  ::close(ready[1]);
+  auto f = open_file(file());
+  expect_values(read_dataset(f, "/series/t").values, {0.0, 1.0}, "t");
+  EXPECT_EQ(read_string_attr(f, "/", "status").value, "completed");
+}
+
 }  // namespace
