@@ -172,6 +172,7 @@ int study_command(const StudyCommand& cmd) {
       if (reuse == Reuse::resume) {
         std::fprintf(stderr, "resuming %s (killed before its end)\n", h5.c_str());
         j.argv = {exe, "resume", h5, "--quiet"};
+        j.append_log = true;
         resumed.push_back(k);
       } else {
         j.argv = {exe, "run", spec.case_file};

@@ -59,7 +59,8 @@ std::vector<ProcessOutcome> run_processes(const std::vector<ProcessJob>& jobs, i
       posix_spawn_file_actions_t fa;
       posix_spawn_file_actions_init(&fa);
       posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-      posix_spawn_file_actions_addopen(&fa, 1, j.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      posix_spawn_file_actions_addopen(&fa, 1, j.log.c_str(), O_WRONLY | O_CREAT | (j.append_log ? O_APPEND : O_TRUNC),
+                                       0644);
       posix_spawn_file_actions_adddup2(&fa, 1, 2);
       pid_t pid = 0;
       const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);

@@ -11,6 +11,7 @@ struct ProcessJob {
   std::string name;               // shown in the progress lines
   std::vector<std::string> argv;  // argv[0] is the executable
   std::string log;                // stdout + stderr go here
+  bool append_log = false;        // append to the log (a resumed run) instead of replacing it
 };
 
 struct ProcessOutcome {
