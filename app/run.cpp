@@ -111,6 +111,9 @@ int advance(Simulation& sim, RunWriter& writer, int out_index, const std::string
     if (snapshot) write_snapshot(writer, out_index, sim, bound);
     write_profiles(writer, out_index, sim);
     write_events(writer, s);  // at every output, so that a killed run keeps them
+    // Also the wall time so far: a killed run resumed later adds to it (the work after the last
+    // output, which the resumed run repeats, is not counted).
+    writer.set_root_attribute("wall_time", wall_before + std::chrono::duration<double>(Clock::now() - wall0).count());
     ++out_index;
   };
   if (out_index == 0) do_output(true);

@@ -280,10 +280,28 @@ TEST_F(Cli, KilledRunResumesFromItsLastSnapshot) {
     H5Adelete(f, "pid");
     H5Fclose(f);
   }
+  double wall_killed = -1;  // (written at every output, so a really killed run has it too)
+  {
+    const hid_t f = H5Fopen(killed.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t a = H5Aopen(f, "wall_time", H5P_DEFAULT);
+    H5Aread(a, H5T_NATIVE_DOUBLE, &wall_killed);
+    H5Aclose(a);
+    H5Fclose(f);
+  }
+  EXPECT_GT(wall_killed, 0.0);
   r = run("resume " + killed);
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("from output 2"), std::string::npos) << r.output;
   expect_identical(whole, killed);
+  double wall_total = -1;
+  {
+    const hid_t f = H5Fopen(killed.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t a = H5Aopen(f, "wall_time", H5P_DEFAULT);
+    H5Aread(a, H5T_NATIVE_DOUBLE, &wall_total);
+    H5Aclose(a);
+    H5Fclose(f);
+  }
+  EXPECT_GT(wall_total, wall_killed);  // the resumed part adds to it
 }
 
 TEST_F(Cli, ResumeRejectsWhatItCannotContinue) {
