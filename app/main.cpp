@@ -32,7 +32,7 @@ Usage:
       `fvpm run` process (at most N at a time, default 1) writing DIR/runs/NAME.h5; then
       DIR/report.md, metrics.json, CSV tables and PNG figures. Default DIR: study_<name>.
       --dry-run validates the study file and lists the runs; --reuse keeps runs whose
-      DIR/runs/NAME.h5 ended with the same case text (resume, or re-report new checks). Exit 0 if every tolerance
+      DIR/runs/NAME.h5 ended with the same case parameters (resume, or re-report new checks). Exit 0 if every tolerance
       check passed, 4 if one failed, 2 for a bad study file (nothing run).
   fvpm cases          List the case types.
   fvpm methods        List the transport velocity corrections (correction.type).

@@ -94,7 +94,7 @@ std::string make_figures(const std::string& dir, std::vector<StudyFigure>& figur
   return "";
 }
 
-// --reuse: what to do with an existing DIR/runs/NAME.h5 made from the same resolved case text.
+// --reuse: what to do with an existing DIR/runs/NAME.h5 made from the same case parameters.
 enum class Reuse { rerun, keep, resume };
 
 // keep: the run ended (completed or failed); resume: it was killed (status still 'running') after
@@ -105,8 +105,10 @@ Reuse reusable(const std::string& h5, const StudySpec& spec, const StudyRun& run
   try {
     const RunFile f = read_run_file(h5);
     const std::string st = f.text_or("status", "");
-    if (f.text_or("case_file", "") != Config::from_file(spec.case_file, run.overrides).resolved_text())
-      return Reuse::rerun;
+    // Same parameters, not the same text: `time.end = 50` in a case file and `--set time.end=50.0`
+    // are the same run.
+    const Config stored = Config::from_string(f.text_or("case_file", ""), h5 + ": case_file");
+    if (!stored.same_values(Config::from_file(spec.case_file, run.overrides))) return Reuse::rerun;
     if (st == "running") return last_snapshot_index(h5) >= 0 ? Reuse::resume : Reuse::rerun;
     if (st != "completed" && st != "failed") return Reuse::rerun;
     o.exit_code = st == "completed" ? kExitOk : kExitBreakdown;

@@ -153,6 +153,38 @@ void collect_leaves(const toml::table& table, const std::string& prefix, std::ve
   }
 }
 
+// Same values: tables with the same keys, arrays of the same length, equal leaves; an integer and a
+// float are equal when their values are (50 and 50.0 set the same parameter).
+bool same_node(const toml::node& a, const toml::node& b);
+
+bool same_table(const toml::table& a, const toml::table& b) {
+  if (a.size() != b.size()) return false;
+  for (const auto& [k, v] : a) {
+    const toml::node* w = b.get(k.str());
+    if (!w || !same_node(v, *w)) return false;
+  }
+  return true;
+}
+
+bool same_node(const toml::node& a, const toml::node& b) {
+  if (a.is_number() && b.is_number()) return a.value<double>() == b.value<double>();
+  if (a.type() != b.type()) return false;
+  if (const toml::table* t = a.as_table()) return same_table(*t, *b.as_table());
+  if (const toml::array* x = a.as_array()) {
+    const toml::array& y = *b.as_array();
+    if (x->size() != y.size()) return false;
+    for (std::size_t i = 0; i < x->size(); ++i)
+      if (!same_node((*x)[i], y[i])) return false;
+    return true;
+  }
+  if (const auto* s = a.as_string()) return s->get() == b.as_string()->get();
+  if (const auto* v = a.as_boolean()) return v->get() == b.as_boolean()->get();
+  if (const auto* v = a.as_date()) return v->get() == b.as_date()->get();
+  if (const auto* v = a.as_time()) return v->get() == b.as_time()->get();
+  if (const auto* v = a.as_date_time()) return v->get() == b.as_date_time()->get();
+  return false;
+}
+
 }  // namespace
 
 ConfigError::ConfigError(std::string file, std::string key, std::string reason)
@@ -455,6 +487,8 @@ std::string Config::resolved_text() const {
   out << impl_->doc;
   return out.str();
 }
+
+bool Config::same_values(const Config& other) const { return same_table(impl_->doc, other.impl_->doc); }
 
 const std::string& Config::source() const { return impl_->source; }
 

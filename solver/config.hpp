@@ -12,6 +12,8 @@
 //  - Integers are accepted where a double is asked for; a double is never
 //    accepted where an integer is asked for; any other type mismatch throws.
 //  - resolved_text() is the TOML text after overrides (stored in outputs).
+//  - same_values(): the two documents set the same keys to the same values, whatever the
+//    formatting, key order or comments; 50 and 50.0 are the same value.
 #pragma once
 
 #include <memory>
@@ -73,6 +75,7 @@ class Config {
   void check_all_used() const;
 
   std::string resolved_text() const;
+  bool same_values(const Config& other) const;
   const std::string& source() const;
 
  private:

@@ -442,6 +442,26 @@ TEST(Config, ResolvedTextRoundTrip) {
   EXPECT_EQ(d.resolved_text(), text);
 }
 
+TEST(Config, SameValuesIgnoresFormattingButNotValues) {
+  const Config c = make(kCase);
+  // Resolved text (reordered, comments gone) sets the same values.
+  EXPECT_TRUE(c.same_values(Config::from_string(c.resolved_text(), "resolved.toml")));
+  const Config a = Config::from_string("# a\n[time]\nend = 50\n[s]\nv = [1, 2.5]\nname = 'x'\n", "a.toml");
+  EXPECT_TRUE(a.same_values(Config::from_string("[s]\nname = \"x\"\nv = [1.0, 2.5]\n[time]\nend = 50.0\n", "b.toml")));
+  EXPECT_TRUE(a.same_values(Config::from_string("[time]\nend = 10\n[s]\nv = [1, 2.5]\nname = 'x'\n", "c.toml",
+                                                {"time.end=50.0"})));
+  for (const char* other : {"[time]\nend = 50.000001\n[s]\nv = [1, 2.5]\nname = 'x'\n",  // a value
+                            "[time]\nend = 50\n[s]\nv = [1, 2.5, 3]\nname = 'x'\n",      // an array length
+                            "[time]\nend = 50\n[s]\nv = [1, 2.5]\nname = 'y'\n",         // a string
+                            "[time]\nend = 50\n[s]\nv = [1, 2.5]\n",                      // a missing key
+                            "[time]\nend = 50\n[s]\nv = [1, 2.5]\nname = 'x'\nn = 1\n",  // an extra key
+                            "[time]\nend = '50'\n[s]\nv = [1, 2.5]\nname = 'x'\n"}) {    // a type
+    const Config b = Config::from_string(other, "b.toml");
+    EXPECT_FALSE(a.same_values(b)) << other;
+    EXPECT_FALSE(b.same_values(a)) << other;
+  }
+}
+
 TEST(Config, FailThrowsWithSource) {
   const Config c = make();
   const ConfigError e = expect_error([&] { c.fail("walls.0.vertices", "polyline needs two points"); });

@@ -200,3 +200,8 @@ final = ["error_L1", "nn_cv"]
     md = json.loads((tmp_path / "b" / "metrics.json").read_text())
     for ra, rd in zip(ma["runs"], md["runs"]):
         assert ra["final"] == rd["final"], ra["name"]
+    # Reuse compares the parameters, not their spelling: Re = 100 (integer) is the case file's 100.0.
+    study.write_text(study.read_text().replace('[sweep]', '"physics.reynolds" = 100\n[sweep]'))
+    e = fvpm_study(study, tmp_path / "b", "--no-figures", "--reuse")
+    assert e.returncode == 0, e.stderr
+    assert "(0 to run)" in e.stderr, e.stderr
