@@ -111,7 +111,7 @@ inline double point_segment_distance2(const Vec2& a, const Vec2& b) {  // from t
 
 void Geometry::compute(const Points& x, const Domain& domain, double R, bool compute_volume) {
   const int N = static_cast<int>(x.cols());
-  find_neighbours(x, domain, 2.0 * R, nl);
+  neighbours_.find(x, domain, 2.0 * R, nl);
   const int M = static_cast<int>(nl.j.size());
   A.assign(M, Vec2::Zero());
   rev.assign(M, -1);

@@ -66,6 +66,7 @@ class Geometry {
   GeometryStats stats;
 
  private:
+  NeighbourCache neighbours_;    // Verlet list: rebuilt only when particles have moved far enough
   std::vector<double> own_arc_;  // sum R|a|/sigma- over i's own arcs (volume)
   std::vector<double> wall_vol_; // wall-piece volume term
   std::vector<std::vector<WallEntry>> wall_tmp_;

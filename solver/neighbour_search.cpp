@@ -151,6 +151,78 @@ void find_neighbours(const Points& x, const Domain& domain, double cutoff, Neigh
   }
 }
 
+bool NeighbourCache::valid_for(const Points& x, const Domain& domain, double cutoff) const {
+  if (cutoff != cutoff_ || x.cols() != x_ref_.cols()) return false;
+  for (int c = 0; c < 2; ++c)
+    if (domain.periodic[c] != periodic_[c] || (domain.periodic[c] && (domain.lo[c] != lo_[c] || domain.hi[c] != hi_[c])))
+      return false;
+  // Two particles approach by at most the sum of their displacements; keep a margin for the
+  // round-off of the minimum image.
+  const double lim2 = 0.25 * skin_ * skin_ * (1.0 - 1e-6);
+  const int N = static_cast<int>(x.cols());
+  bool ok = true;
+#pragma omp parallel for schedule(static) reduction(&& : ok)
+  for (int i = 0; i < N; ++i) ok = ok && domain.min_image(Vec2(x.col(i) - x_ref_.col(i))).squaredNorm() <= lim2;
+  return ok;
+}
+
+void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
+  ++calls_;
+  if (!valid_for(x, domain, cutoff)) {
+    double skin = skin_fraction_ * cutoff;
+    for (int c = 0; c < 2; ++c)
+      if (domain.periodic[c]) skin = std::min(skin, domain.period(c) / 3.0 - cutoff);
+    if (skin < 0.0) {
+      find_neighbours(x, domain, cutoff, out);  // throws: periodic length below 3 cutoffs
+      skin = 0.0;
+    }
+    find_neighbours(x, domain, cutoff + skin, wide_);
+    x_ref_ = x;
+    cutoff_ = cutoff;
+    skin_ = skin;
+    for (int c = 0; c < 2; ++c) periodic_[c] = domain.periodic[c];
+    lo_ = domain.lo;
+    hi_ = domain.hi;
+    ++rebuilds_;
+  }
+  const int N = static_cast<int>(x.cols());
+  const double cut2 = cutoff * cutoff;
+  // Domain::min_image(), with its division only for the pairs that need a shift.
+  const bool px = domain.periodic[0], py = domain.periodic[1];
+  const double Lx = domain.period(0), Ly = domain.period(1);
+  const int W = static_cast<int>(wide_.j.size());
+  d_.resize(W);
+  out.start.assign(N + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    const double xi = x(0, i), yi = x(1, i);
+    int n = 0;
+    for (int k = wide_.start[i]; k < wide_.start[i + 1]; ++k) {
+      const int j = wide_.j[k];
+      double dx = x(0, j) - xi, dy = x(1, j) - yi;
+      if (px && std::abs(dx) > 0.5 * Lx) dx -= Lx * std::round(dx / Lx);
+      if (py && std::abs(dy) > 0.5 * Ly) dy -= Ly * std::round(dy / Ly);
+      d_[k] = Vec2(dx, dy);
+      n += dx * dx + dy * dy < cut2;
+    }
+    out.start[i + 1] = n;
+  }
+  for (int i = 0; i < N; ++i) out.start[i + 1] += out.start[i];
+  out.j.resize(out.start[N]);
+  out.xij.resize(out.start[N]);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    int m = out.start[i];
+    for (int k = wide_.start[i]; k < wide_.start[i + 1]; ++k) {
+      if (d_[k].squaredNorm() < cut2) {
+        out.j[m] = wide_.j[k];
+        out.xij[m] = d_[k];
+        ++m;
+      }
+    }
+  }
+}
+
 void find_neighbours_brute_force(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
   const int N = static_cast<int>(x.cols());
   out.start.assign(N + 1, 0);

@@ -22,6 +22,36 @@ struct NeighbourList {
 
 void find_neighbours(const Points& x, const Domain& domain, double cutoff, NeighbourList& out);
 
+// Verlet list: the same neighbour list as find_neighbours (same j in the same order), from a
+// list with the larger cutoff c + s built at reference positions x_ref and kept while every
+// particle is within s/2 of its reference position (then no pair can have come from beyond c + s
+// to within c). Each call filters that list at the current positions: cost O(pairs) instead of
+// a cell search. The skin is s = skin_fraction * c, reduced where a periodic length is shorter
+// than 3 (c + s).
+//
+// Output contract: out is exactly the list of every j != i with |d| < c, j ascending, and
+// d = xij = min_image(x_j - x_i) computed from the current positions, so the result depends on
+// x alone, not on when the list was last rebuilt (find_neighbours_brute_force gives the same
+// numbers bit for bit). Throws std::invalid_argument as find_neighbours does.
+class NeighbourCache {
+ public:
+  explicit NeighbourCache(double skin_fraction = 0.1) : skin_fraction_(skin_fraction) {}
+  void find(const Points& x, const Domain& domain, double cutoff, NeighbourList& out);
+  long rebuilds() const { return rebuilds_; }
+  long calls() const { return calls_; }
+
+ private:
+  bool valid_for(const Points& x, const Domain& domain, double cutoff) const;
+  double skin_fraction_;
+  NeighbourList wide_;  // neighbours within cutoff_ + skin_ at x_ref_
+  std::vector<Vec2> d_; // current displacement of every wide_ entry
+  Points x_ref_;
+  double cutoff_ = -1.0, skin_ = 0.0;
+  bool periodic_[2] = {false, false};
+  Vec2 lo_ = Vec2::Zero(), hi_ = Vec2::Zero();
+  long rebuilds_ = 0, calls_ = 0;
+};
+
 // O(N^2) reference used by the tests.
 void find_neighbours_brute_force(const Points& x, const Domain& domain, double cutoff, NeighbourList& out);
 

@@ -1,6 +1,6 @@
 // Unit tests for solver/neighbour_search: the cell-list search against the O(N^2) reference,
 // periodic seams (including unwrapped positions slightly outside the box), the minimum image,
-// the symmetry of the list and the minimum periodic length.
+// the symmetry of the list and the minimum periodic length; the Verlet list (NeighbourCache).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -219,6 +219,61 @@ TEST(NeighbourSearch, ShortPeriodicBoxThrows) {
   EXPECT_THROW(fvpm::find_neighbours(x, box({0, 0}, {1, 1}, true, true), 0.34, nl), std::invalid_argument);
   // Non-periodic directions have no minimum length.
   EXPECT_NO_THROW(fvpm::find_neighbours(x, box({0, 0}, {0.1, 0.1}, false, false), 0.5, nl));
+}
+
+// The Verlet list gives, at every call, the brute-force list bit for bit (same j, same order,
+// xij = min_image(x_j - x_i) exactly), while particles drift across periodic seams and through a
+// non-periodic box; it rebuilds only when some particle has moved more than half the skin.
+TEST(NeighbourCache, EqualsTheBruteForceListBitForBitWhileParticlesMove) {
+  for (const bool periodic : {true, false}) {
+    SCOPED_TRACE(periodic ? "periodic" : "closed box");
+    const Domain dom = box({0, 0}, {1, 1}, periodic, periodic);
+    const double cutoff = 0.1;  // skin 0.01: a rebuild after about 0.005 of motion
+    Points x = random_cloud(400, {0, 0}, {1, 1}, 11);
+    std::mt19937_64 rng(12);
+    std::uniform_real_distribution<double> angle(0.0, 2.0 * std::acos(-1.0));
+    Points v(2, x.cols());
+    for (int i = 0; i < x.cols(); ++i) {
+      const double a = angle(rng);
+      v.col(i) = Vec2(std::cos(a), std::sin(a));
+    }
+    fvpm::NeighbourCache cache;
+    NeighbourList got, ref;
+    const int calls = 60;
+    for (int c = 0; c < calls; ++c) {
+      fvpm::find_neighbours_brute_force(x, dom, cutoff, ref);
+      cache.find(x, dom, cutoff, got);
+      ASSERT_EQ(got.start, ref.start) << "call " << c;
+      ASSERT_EQ(got.j, ref.j) << "call " << c;
+      for (std::size_t k = 0; k < ref.xij.size(); ++k) ASSERT_EQ(got.xij[k], ref.xij[k]) << "call " << c << ", entry " << k;
+      x += 0.001 * v;  // 0.001 per call: rebuilds every 5th call at the most
+      for (int i = 0; i < x.cols(); ++i) x.col(i) = dom.wrap(x.col(i));
+    }
+    EXPECT_EQ(cache.calls(), calls);
+    EXPECT_GE(cache.rebuilds(), calls / 5);   // the criterion does trigger
+    EXPECT_LE(cache.rebuilds(), calls / 4 + 1);  // and the list is reused in between
+  }
+}
+
+TEST(NeighbourCache, RebuildsForANewCutoffOrDomainAndKeepsTheShortBoxError) {
+  const Points x = random_cloud(50, {0, 0}, {1, 1}, 13);
+  fvpm::NeighbourCache cache;
+  NeighbourList a, ref;
+  cache.find(x, box({0, 0}, {1, 1}, true, true), 0.2, a);
+  cache.find(x, box({0, 0}, {1, 1}, true, true), 0.2, a);
+  EXPECT_EQ(cache.rebuilds(), 1);
+  cache.find(x, box({0, 0}, {1, 1}, true, true), 0.25, a);  // new cutoff
+  fvpm::find_neighbours_brute_force(x, box({0, 0}, {1, 1}, true, true), 0.25, ref);
+  EXPECT_EQ(a.j, ref.j);
+  cache.find(x, box({0, 0}, {1, 1}, false, false), 0.25, a);  // periodicity gone
+  fvpm::find_neighbours_brute_force(x, box({0, 0}, {1, 1}, false, false), 0.25, ref);
+  EXPECT_EQ(a.j, ref.j);
+  EXPECT_EQ(cache.rebuilds(), 3);
+  // Exactly 3 cutoffs: no room for a skin, still valid; beyond: the same error as find_neighbours.
+  EXPECT_NO_THROW(cache.find(x, box({0, 0}, {0.75, 1}, true, false), 0.25, a));
+  fvpm::find_neighbours_brute_force(x, box({0, 0}, {0.75, 1}, true, false), 0.25, ref);
+  EXPECT_EQ(a.j, ref.j);
+  EXPECT_THROW(cache.find(x, box({0, 0}, {0.75, 1}, true, false), 0.2500001, a), std::invalid_argument);
 }
 
 }  // namespace
