@@ -54,6 +54,15 @@ inline int cell_coord(const Grid& g, const Domain& domain, double v, int c) {
   return std::clamp(k, 0, g.n[c] - 1);
 }
 
+// out.start[i + 1] holds the count of particle i: turn the counts into CSR offsets and size the
+// entry arrays.
+void counts_to_offsets(NeighbourList& out) {
+  const int N = static_cast<int>(out.start.size()) - 1;
+  for (int i = 0; i < N; ++i) out.start[i + 1] += out.start[i];
+  out.j.resize(out.start[N]);
+  out.xij.resize(out.start[N]);
+}
+
 }  // namespace
 
 void find_neighbours(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
@@ -122,9 +131,7 @@ void find_neighbours(const Points& x, const Domain& domain, double cutoff, Neigh
     visit(i, [&](int, const Vec2&) { ++n; });
     out.start[i + 1] = n;
   }
-  for (int i = 0; i < N; ++i) out.start[i + 1] += out.start[i];
-  out.j.resize(out.start[N]);
-  out.xij.resize(out.start[N]);
+  counts_to_offsets(out);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     const int k0 = out.start[i];
@@ -207,9 +214,7 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
     }
     out.start[i + 1] = n;
   }
-  for (int i = 0; i < N; ++i) out.start[i + 1] += out.start[i];
-  out.j.resize(out.start[N]);
-  out.xij.resize(out.start[N]);
+  counts_to_offsets(out);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     int m = out.start[i];
