@@ -52,12 +52,13 @@ struct Domain {
 
   double period(int d) const { return hi[d] - lo[d]; }
 
-  // Minimum-image displacement in periodic directions.
+  // Minimum-image displacement in periodic directions. The division is needed only where a shift
+  // can be (|d| >= L/2); below, L * round(d / L) is 0 (up to a one-ulp band at the tie).
   Vec2 min_image(Vec2 d) const {
     for (int c = 0; c < 2; ++c) {
       if (!periodic[c]) continue;
       const double L = period(c);
-      d[c] -= L * std::round(d[c] / L);
+      if (std::abs(d[c]) >= 0.5 * L) d[c] -= L * std::round(d[c] / L);
     }
     return d;
   }

@@ -178,12 +178,8 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
   if (!valid_for(x, domain, cutoff)) {
     double skin = skin_fraction_ * cutoff;
     for (int c = 0; c < 2; ++c)
-      if (domain.periodic[c]) skin = std::min(skin, domain.period(c) / 3.0 - cutoff);
-    if (skin < 0.0) {
-      find_neighbours(x, domain, cutoff, out);  // throws: periodic length below 3 cutoffs
-      skin = 0.0;
-    }
-    find_neighbours(x, domain, cutoff + skin, wide_);
+      if (domain.periodic[c]) skin = std::max(0.0, std::min(skin, domain.period(c) / 3.0 - cutoff));
+    find_neighbours(x, domain, cutoff + skin, wide_);  // throws for a periodic length below 3 cutoffs
     x_ref_ = x;
     cutoff_ = cutoff;
     skin_ = skin;
@@ -194,23 +190,16 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
   }
   const int N = static_cast<int>(x.cols());
   const double cut2 = cutoff * cutoff;
-  // Domain::min_image(), with its division only for the pairs that need a shift.
-  const bool px = domain.periodic[0], py = domain.periodic[1];
-  const double Lx = domain.period(0), Ly = domain.period(1);
   const int W = static_cast<int>(wide_.j.size());
   d_.resize(W);
   out.start.assign(N + 1, 0);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
-    const double xi = x(0, i), yi = x(1, i);
+    const Vec2 xi = x.col(i);
     int n = 0;
     for (int k = wide_.start[i]; k < wide_.start[i + 1]; ++k) {
-      const int j = wide_.j[k];
-      double dx = x(0, j) - xi, dy = x(1, j) - yi;
-      if (px && std::abs(dx) > 0.5 * Lx) dx -= Lx * std::round(dx / Lx);
-      if (py && std::abs(dy) > 0.5 * Ly) dy -= Ly * std::round(dy / Ly);
-      d_[k] = Vec2(dx, dy);
-      n += dx * dx + dy * dy < cut2;
+      d_[k] = domain.min_image(Vec2(x.col(wide_.j[k]) - xi));
+      n += d_[k].squaredNorm() < cut2;
     }
     out.start[i + 1] = n;
   }
