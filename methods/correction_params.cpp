@@ -30,6 +30,7 @@ KernelParams read_kernel_params(const CorrectionSetup& setup) {
 
 void apply_cap(Points& delta, double cap) {
   const int N = static_cast<int>(delta.cols());
+#pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     const double m = delta.col(i).norm();
     if (m > cap) delta.col(i) *= cap / m;

@@ -12,10 +12,10 @@ namespace {
 struct Unlimited {
   double operator()(double a, double) const { return a; }
 };
-struct Minmod {
+struct Minmod {  // written for selects, not branches: the sign test is unpredictable
   double operator()(double a, double b) const {
-    if (a * b <= 0.0) return 0.0;
-    return std::abs(a) < std::abs(b) ? a : b;
+    const double m = std::min(std::abs(a), std::abs(b));
+    return a * b > 0.0 ? std::copysign(m, a) : 0.0;
   }
 };
 struct VanAlbada {
@@ -39,8 +39,8 @@ struct FluxEvaluator::Gathered {
 void FluxEvaluator::evaluate(const FluxInput& in, Rates& out) {
   gradients(in);
   const int M = static_cast<int>(in.geometry.neighbours().j.size());
-  fmass_.assign(M, 0.0);
-  fmom_.assign(M, Vec2::Zero());
+  fmass_.resize(M);  // every entry is written by its pair (zero for a pair without a face)
+  fmom_.resize(M);
   if (opt_.reconstruction == Reconstruction::first_order) {
     pair_fluxes(in, FirstOrder{});
   } else {
@@ -110,7 +110,7 @@ void FluxEvaluator::gather_pairs(const FluxInput& in, int i, Gathered& a) const 
   for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
     a.dm -= fmass_[k];
     a.dp -= fmom_[k];
-    a.dv += g.one_sided(k).dot(xdi) - g.one_sided(g.reverse(k)).dot(Vec2(in.xdot.col(nl.j[k])));
+    a.dv += g.one_sided(k).dot(xdi) - g.other_side(k).dot(Vec2(in.xdot.col(nl.j[k])));
     if (gravity) {
       a.sg += (0.5 * (rhoi + pr.rho[nl.j[k]]) * 0.5 * gvec.dot(nl.xij[k])) * g.gamma(k);
     }
@@ -201,7 +201,7 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
   const NeighbourList& nl = g.neighbours();
   const int N = g.size();
   const Primitives& pr = in.prim;
-  const Tait& eos = in.eos;
+  const TaitEval eos(in.eos);  // a local: the stores into the flux arrays cannot alias it
   const bool low = opt_.dissipation == Dissipation::low;
   const double eta = opt_.eta;
   const bool viscous = opt_.viscous && in.mu > 0.0;
@@ -210,16 +210,29 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
 #pragma omp parallel for schedule(dynamic, 64)
   for (int i = 0; i < N; ++i) {
     const Vec2 xdi = in.xdot.col(i);
+    // The reverse entries lie in other particles' lists: start the loads of their flux slots for
+    // the whole list at once, so that the misses overlap instead of stalling one pair each.
+    for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
+      if (nl.j[k] < i) continue;
+      const int r = g.reverse(k);
+      __builtin_prefetch(&fmom_[r], 1);
+      __builtin_prefetch(&fmass_[r], 1);
+    }
     for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
       const int j = nl.j[k];
       if (j < i) continue;  // each pair once; the reverse entry gets the negative
       const int r = g.reverse(k);
-      const Vec2 Gam = g.one_sided(k) - g.one_sided(r);
+      const Vec2 Gam = g.one_sided(k) - g.other_side(k);
       const double area = Gam.norm();
-      if (area == 0.0) continue;
-      const Vec2 n = Gam / area;
+      if (area == 0.0) {
+        fmass_[k] = fmass_[r] = 0.0;
+        fmom_[k] = fmom_[r] = Vec2::Zero();
+        continue;
+      }
+      const double inv_area = 1.0 / area;
+      const Vec2 n = Gam * inv_area;
       const Vec2 xij = nl.xij[k];
-      const double wA = g.one_sided(k).dot(xdi) - g.one_sided(r).dot(Vec2(in.xdot.col(j)));  // w |Gamma|
+      const double wA = g.one_sided(k).dot(xdi) - g.other_side(k).dot(Vec2(in.xdot.col(j)));  // w |Gamma|
 
       double rhoL = pr.rho[i], rhoR = pr.rho[j];
       Vec2 uL = pr.u.col(i), uR = pr.u.col(j);
@@ -234,30 +247,32 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
           uR[c] -= 0.5 * limit(sj[c], du[c]);
         }
       }
-      const double pL = eos.pressure(rhoL), pR = eos.pressure(rhoR);
-      const double cL = eos.sound_speed(rhoL), cR = eos.sound_speed(rhoR);
+      double pL, pR, cL, cR;
+      eos.state(rhoL, pL, cL);
+      eos.state(rhoR, pR, cR);
       const double rhob = 0.5 * (rhoL + rhoR), cb = 0.5 * (cL + cR);
+      const double q = 1.0 / (2.0 * rhob * cb * cb);  // one division for 1/(2 rho c) and 1/c^2
       const double unL = uL.dot(n), unR = uR.dot(n);
       const double dun = unL - unR;
-      const double un_star = 0.5 * (unL + unR) + (pL - pR) / (2.0 * rhob * cb);
+      const double un_star = 0.5 * (unL + unR) + (pL - pR) * (q * cb);
       const double diss = low ? std::min(eta * std::max(dun, 0.0), cb) : cb;
       const double pbar = 0.5 * (pL + pR);
       const double p_star = pbar + 0.5 * rhob * diss * dun;
-      const double rho_star = rhob + (p_star - pbar) / (cb * cb);
-      const double rel = un_star - wA / area;
+      const double rho_star = rhob + (p_star - pbar) * (2.0 * rhob * q);
+      const double rel = un_star - wA * inv_area;
       const Vec2 ut = rel >= 0.0 ? Vec2(uL - unL * n) : Vec2(uR - unR * n);
       const Vec2 u_star = un_star * n + ut;
       const double fm = rho_star * rel * area;
       Vec2 fp = fm * u_star + p_star * Gam;
       if (viscous) {
-        const double dist = xij.norm();
-        const Vec2 e = xij / dist;
+        const double inv_dist = 1.0 / xij.norm();
+        const Vec2 e = xij * inv_dist;
         Mat2 G = 0.5 * (grad_u_[i] + grad_u_[j]);
         // Divergence from the averaged gradient: the face-normal correction below puts the jump
         // along e into the diagonal and would create a spurious divergence in a shear flow
         // (Couette L2 0.0176 instead of 0.0107 at ny = 20, t = 0.2).
         const double div = G.trace();
-        G += (Vec2((Vec2(pr.u.col(j)) - Vec2(pr.u.col(i))) / dist) - G * e) * e.transpose();
+        G += (Vec2((Vec2(pr.u.col(j)) - Vec2(pr.u.col(i))) * inv_dist) - G * e) * e.transpose();
         Mat2 tau = mu * (G + G.transpose());
         tau.diagonal().array() -= (2.0 / 3.0) * mu * div;
         fp -= tau * Gam;

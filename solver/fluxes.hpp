@@ -59,6 +59,8 @@ class FluxEvaluator {
  public:
   explicit FluxEvaluator(const SolverOptions& options) : opt_(options) {}
   void evaluate(const FluxInput& in, Rates& out);
+  // Only the gradient phase of evaluate() (its guard count), for a refresh that needs no rates.
+  void evaluate_gradients(const FluxInput& in) { gradients(in); }
   int guard_activations() const { return guard_count_; }  // in the last evaluate()
 
  private:

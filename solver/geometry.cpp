@@ -1,6 +1,8 @@
 #include "solver/geometry.hpp"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cmath>
 #include <numbers>
 
@@ -8,12 +10,11 @@ namespace fvpm {
 
 namespace {
 
-// Pseudo-angle in [0, 4): monotone in the polar angle, no trigonometry.
+// Pseudo-angle in [0, 4): monotone in the polar angle, no trigonometry. With r = x/(|x| + |y|),
+// 1 - r on the upper half plane and 3 + r on the lower one (one select, no quadrant branches).
 inline double pseudo_angle(const Vec2& p) {
-  const double ax = std::abs(p.x()), ay = std::abs(p.y());
-  const double s = ax + ay;
-  if (p.y() >= 0.0) return p.x() >= 0.0 ? p.y() / s : 1.0 + ax / s;
-  return p.x() < 0.0 ? 2.0 + ay / s : 3.0 + p.x() / s;
+  const double r = p.x() / (std::abs(p.x()) + std::abs(p.y()));
+  return p.y() >= 0.0 ? 1.0 - r : 3.0 + r;
 }
 
 // Unit direction with the given pseudo-angle (inverse of pseudo_angle up to scaling).
@@ -137,25 +138,32 @@ void local_segments(const Domain& domain, const std::vector<Vec2>& shifts, const
 
 // Events on C_i: entry into and exit from every neighbour's disk, and the crossings of the local
 // segments (neutral), sorted by pseudo-angle. Coincident neighbours are marked in `skip` and
-// counted in `coincident`.
+// counted in `coincident`. The sort runs on packed integer keys (the key's bits, which order as
+// the doubles do for keys >= 0, with the event's index in the low bits), then an insertion pass
+// on the full keys restores their exact order (it moves only events closer than 2^-40, whose arcs
+// are below kArcTol anyway).
 void circle_events(const NeighbourList& nl, int k0, int nn, double R, const std::vector<LocalSegment>& segs,
-                   std::vector<Event>& ev, std::vector<char>& skip, int& coincident) {
+                   std::vector<Event>& ev, std::vector<Event>& raw, std::vector<std::uint64_t>& packed,
+                   std::vector<int>& buckets, std::vector<char>& skip, int& coincident) {
   const double R2 = R * R;
-  ev.clear();
+  raw.clear();
   skip.assign(nn, 0);
+  const double coincident2 = kCoincident * kCoincident * R2;
   for (int l = 0; l < nn; ++l) {
     const Vec2 d = nl.xij[k0 + l];
-    const double dist = d.norm();
-    if (dist < kCoincident * R) {
+    const double d2 = d.squaredNorm();
+    if (d2 < coincident2) {
       skip[l] = 1;
       ++coincident;
       continue;
     }
-    const Vec2 e = d / dist, perp(-e.y(), e.x());
-    const double h = std::sqrt(std::max(R2 - 0.25 * dist * dist, 0.0));
-    const Vec2 pin = 0.5 * d - h * perp, pout = 0.5 * d + h * perp;
-    ev.push_back({pseudo_angle(pin), pin, +1, l});
-    ev.push_back({pseudo_angle(pout), pout, -1, l});
+    // The chord of C_i and C_j: its midpoint d/2, half-length h = sqrt(R^2 - |d|^2/4) along the
+    // unit perpendicular of d, i.e. (h/|d|) perp(d) with h/|d| = sqrt(R^2/|d|^2 - 1/4).
+    const double s = std::sqrt(std::max(R2 / d2 - 0.25, 0.0));
+    const Vec2 hp(-s * d.y(), s * d.x());
+    const Vec2 pin = 0.5 * d - hp, pout = 0.5 * d + hp;
+    raw.push_back({pseudo_angle(pin), pin, +1, l});
+    raw.push_back({pseudo_angle(pout), pout, -1, l});
   }
   for (const auto& s : segs) {
     double t1, t2;
@@ -165,10 +173,46 @@ void circle_events(const NeighbourList& nl, int k0, int nn, double R, const std:
       if (t <= 0.0 || t >= 1.0) continue;
       Vec2 p = s.a + t * e;
       p *= R / p.norm();
-      ev.push_back({pseudo_angle(p), p, 0, -1});
+      raw.push_back({pseudo_angle(p), p, 0, -1});
     }
   }
-  std::sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.key < b.key; });
+  const std::size_t n = raw.size();
+  constexpr int kIndexBits = 12;
+  if (n > (std::size_t{1} << kIndexBits)) {
+    ev = raw;
+    std::sort(ev.begin(), ev.end(), [](const Event& a, const Event& b) { return a.key < b.key; });
+    return;
+  }
+  constexpr std::uint64_t kLow = (std::uint64_t{1} << kIndexBits) - 1;
+  // Bucket pass on the key (about one event per bucket), then an insertion sort that has only
+  // the few inversions inside buckets left: O(n) where std::sort is O(n log n) with unpredictable
+  // branches.
+  int nb = 1;
+  while (nb < static_cast<int>(n)) nb <<= 1;
+  const double scale = 0.25 * nb;
+  buckets.assign(nb + 1, 0);
+  for (std::size_t e = 0; e < n; ++e) ++buckets[std::min(nb - 1, static_cast<int>(raw[e].key * scale)) + 1];
+  for (int b = 0; b < nb; ++b) buckets[b + 1] += buckets[b];
+  packed.resize(n);
+  for (std::size_t e = 0; e < n; ++e) {
+    const int b = std::min(nb - 1, static_cast<int>(raw[e].key * scale));
+    packed[buckets[b]++] = (std::bit_cast<std::uint64_t>(raw[e].key + 0.0) & ~kLow) | e;  // + 0.0: -0 -> +0
+  }
+  for (std::size_t a = 1; a < n; ++a) {
+    const std::uint64_t t = packed[a];
+    std::size_t b = a;
+    for (; b > 0 && t < packed[b - 1]; --b) packed[b] = packed[b - 1];
+    packed[b] = t;
+  }
+  ev.resize(n);
+  for (std::size_t e = 0; e < n; ++e) ev[e] = raw[packed[e] & kLow];
+  for (std::size_t a = 1; a < n; ++a) {
+    if (!(ev[a].key < ev[a - 1].key)) continue;
+    const Event t = ev[a];
+    std::size_t b = a;
+    for (; b > 0 && t.key < ev[b - 1].key; --b) ev[b] = ev[b - 1];
+    ev[b] = t;
+  }
 }
 
 // What the sweep of C_i finds besides the A_ij: the free-surface vector and moment and the arc sum
@@ -179,54 +223,33 @@ struct FreeArcs {
   double own = 0.0;
 };
 
-// Scratch of the sweep: the covering count per neighbour and the active (covering) set.
+// Scratch of the sweep: per neighbour the covering count and the sweep positions of its entry and
+// exit events; per arc the prefix sums of the interaction and volume terms.
 struct SweepState {
-  std::vector<int> cnt, active, pos;
+  std::vector<int> cnt, entry, exit;
+  std::vector<char> start;  // covers the start point p0
+  std::vector<Vec2> P;
+  std::vector<double> Q;
 };
 
-// Starts the covering set at p0 (the middle of the largest gap between events).
-void start_covering_set(const NeighbourList& nl, int k0, int nn, double R2, const Vec2& p0,
-                        const std::vector<char>& skip, SweepState& st) {
-  st.cnt.assign(nn, 0);
-  st.pos.assign(nn, -1);
-  st.active.clear();
-  for (int l = 0; l < nn; ++l) {
-    if (skip[l]) continue;
-    if ((p0 - nl.xij[k0 + l]).squaredNorm() < R2) {
-      st.cnt[l] = 1;
-      st.pos[l] = static_cast<int>(st.active.size());
-      st.active.push_back(l);
-    }
-  }
-}
-
-// Applies the event that ends an arc to the covering set.
-void apply_event(const Event& e, SweepState& st) {
-  if (e.type > 0) {
-    if (++st.cnt[e.l] == 1) {
-      st.pos[e.l] = static_cast<int>(st.active.size());
-      st.active.push_back(e.l);
-    }
-  } else if (e.type < 0) {
-    if (--st.cnt[e.l] == 0) {
-      const int p = st.pos[e.l], last = st.active.back();
-      st.active[p] = last;
-      st.pos[last] = p;
-      st.active.pop_back();
-      st.pos[e.l] = -1;
-    }
-  }
-}
-
 // The arc sweep of C_i: between consecutive events the covering set is constant; an arc inside the
-// fluid adds to the A_ij of the covering neighbours (A_i, entries k0..k0+nn), or, uncovered, to the
-// free-surface vector and moment. S_i (volume weights) is used only when volumes are computed.
+// fluid adds w avec (w = 1/(sigma (sigma+1)), sigma its covering count) to the A_ij of its
+// covering neighbours, or, uncovered, to the free-surface vector and moment. Arc s runs from event
+// g+s to g+s+1 (mod n), starting in the largest gap g, and the event at sweep position s is applied
+// after arc s. With P the prefix sums of the arc terms, a neighbour that enters at position a and
+// exits at b covers arcs a+1..b (or, covering the start, 0..b and a+1..n-1), so A_ij is a
+// difference of two prefix sums. The counts follow the incremental rule exactly (a neighbour
+// covers while its count is >= 1), including the degenerate orders of a tangent pair's events.
+// S_i (volume weights) is used only when volumes are computed.
 FreeArcs sweep_arcs(const NeighbourList& nl, int k0, int nn, double R, const std::vector<Event>& ev,
                     const std::vector<char>& skip, const std::vector<LocalSegment>& segs, bool centre_in,
                     bool compute_volume, Vec2* A_i, double* S_i, SweepState& st, int& retests) {
   const double R2 = R * R;
   const int n = static_cast<int>(ev.size());
   FreeArcs f;
+  for (int l = 0; l < nn; ++l) A_i[l].setZero();
+  if (compute_volume)
+    for (int l = 0; l < nn; ++l) S_i[l] = 0.0;
   if (n == 0) {
     // Isolated circle: no neighbour and no wall crossing.
     bool inside = true;
@@ -249,10 +272,30 @@ FreeArcs sweep_arcs(const NeighbourList& nl, int k0, int nn, double R, const std
       g = m;
     }
   }
-  start_covering_set(nl, k0, nn, R2, R * pseudo_direction(ev[g].key + 0.5 * best), skip, st);
+  const Vec2 p0 = R * pseudo_direction(ev[g].key + 0.5 * best);
+  st.cnt.resize(nn);
+  st.start.resize(nn);
+  st.entry.resize(nn);
+  st.exit.resize(nn);
+  int sp = 0;  // neighbours with a count >= 1
+  for (int l = 0; l < nn; ++l) {
+    st.start[l] = !skip[l] && (p0 - nl.xij[k0 + l]).squaredNorm() < R2;
+    st.cnt[l] = st.start[l];
+    sp += st.start[l];
+  }
+  st.P.resize(n + 1);
+  st.P[0].setZero();
+  if (compute_volume) {
+    st.Q.resize(n + 1);
+    st.Q[0] = 0.0;
+  }
+  int a = g;  // event index at the start of arc s
   for (int s = 0; s < n; ++s) {
-    const Event& ea = ev[(g + s) % n];
-    const Event& eb = ev[(g + s + 1) % n];
+    const int b = a + 1 == n ? 0 : a + 1;
+    const Event& ea = ev[a];
+    const Event& eb = ev[b];
+    Vec2 term = Vec2::Zero();
+    double qterm = 0.0;
     double dk = eb.key - ea.key;
     if (dk < 0.0 || n == 1) dk += 4.0;
     if (dk > kArcTol) {
@@ -265,22 +308,48 @@ FreeArcs sweep_arcs(const NeighbourList& nl, int k0, int nn, double R, const std
           if (dth < 0.0 || n == 1) dth += 2.0 * std::numbers::pi;
           arc_r = R2 * dth;
         }
-        const int sp = static_cast<int>(st.active.size());
         if (sp == 0) {
           f.beta_fs += avec;
           f.own += arc_r;
           f.moment += free_arc_moment(ea.p, eb.p, R2, n == 1);
         } else {
           const double w = 1.0 / (double(sp) * double(sp + 1));
-          for (int l : st.active) A_i[l] += w * avec;
+          term = w * avec;
           if (compute_volume) {
-            for (int l : st.active) S_i[l] += w * arc_r;
+            qterm = w * arc_r;
             f.own += arc_r / double(sp + 1);
           }
         }
       }
     }
-    apply_event(eb, st);
+    st.P[s + 1] = st.P[s] + term;
+    if (compute_volume) st.Q[s + 1] = st.Q[s] + qterm;
+    // The event that ends arc s.
+    if (eb.type > 0) {
+      st.entry[eb.l] = s;
+      if (++st.cnt[eb.l] == 1) ++sp;
+    } else if (eb.type < 0) {
+      st.exit[eb.l] = s;
+      if (--st.cnt[eb.l] == 0) --sp;
+    }
+    a = b;
+  }
+  // Covered arcs of every neighbour from its initial count and its two positions.
+  for (int l = 0; l < nn; ++l) {
+    if (skip[l]) continue;
+    const int pa = st.entry[l] + 1, pb = st.exit[l] + 1;
+    if (!st.start[l]) {
+      if (pa < pb) {
+        A_i[l] = st.P[pb] - st.P[pa];
+        if (compute_volume) S_i[l] = st.Q[pb] - st.Q[pa];
+      }
+    } else if (pb < pa) {
+      A_i[l] = st.P[pb] + (st.P[n] - st.P[pa]);
+      if (compute_volume) S_i[l] = st.Q[pb] + (st.Q[n] - st.Q[pa]);
+    } else {
+      A_i[l] = st.P[n];
+      if (compute_volume) S_i[l] = st.Q[n];
+    }
   }
   return f;
 }
@@ -350,7 +419,9 @@ double wall_pieces(const NeighbourList& nl, int k0, int nn, double R, const Vec2
 }  // namespace
 
 struct Geometry::Workspace {
-  std::vector<Event> ev;
+  std::vector<Event> ev, raw;
+  std::vector<std::uint64_t> packed;
+  std::vector<int> buckets;
   SweepState sweep;
   std::vector<char> skip;
   std::vector<LocalSegment> segs;
@@ -362,7 +433,6 @@ void Geometry::compute(const Points& x, const Domain& domain, double R, bool com
   const int N = static_cast<int>(x.cols());
   neighbours_.find(x, domain, 2.0 * R, nl_);
   reset(N, compute_volume);
-  reverse_entries();
 
   const std::vector<Vec2> shifts = domain.image_shifts();
   int retests = 0, coincident = 0, max_nb = 0;
@@ -380,14 +450,14 @@ void Geometry::compute(const Points& x, const Domain& domain, double R, bool com
   stats_.max_neighbours = max_nb;
 
   gather_wall_entries();
+  gather_other_sides();
   if (compute_volume) volumes_from_arcs();
 }
 
 void Geometry::reset(int N, bool compute_volume) {
   const int M = static_cast<int>(nl_.j.size());
-  A_.assign(M, Vec2::Zero());
-  rev_.assign(M, -1);
-  S_.assign(compute_volume ? M : 0, 0.0);
+  A_.resize(M);  // every entry is written by its particle's sweep
+  S_.resize(compute_volume ? M : 0);
   beta_fs_.assign(N, Vec2::Zero());
   fs_moment_.assign(N, Mat2::Zero());
   own_arc_.assign(N, 0.0);
@@ -395,19 +465,6 @@ void Geometry::reset(int N, bool compute_volume) {
   wall_tmp_.resize(N);
   volume_.clear();
   stats_ = GeometryStats{};
-}
-
-// rev[k]: the entry of j's list that points back to i (the lists are sorted by j).
-void Geometry::reverse_entries() {
-  const int N = static_cast<int>(nl_.start.size()) - 1;
-#pragma omp parallel for schedule(static)
-  for (int i = 0; i < N; ++i) {
-    for (int k = nl_.start[i]; k < nl_.start[i + 1]; ++k) {
-      const int j = nl_.j[k];
-      const auto first = nl_.j.begin() + nl_.start[j], last = nl_.j.begin() + nl_.start[j + 1];
-      rev_[k] = static_cast<int>(std::lower_bound(first, last, i) - nl_.j.begin());
-    }
-  }
 }
 
 // The per-particle phases: local walls, events, arc sweep, wall pieces.
@@ -421,7 +478,7 @@ void Geometry::particle(int i, const Points& x, const Domain& domain, const std:
   // side. A centre pushed slightly through a wall of a closed domain (a Lagrangian particle on a
   // floor) is outside: flip, so that its support still keeps the part inside Omega.
   const bool centre_in = !domain.closed || w.segs.empty() || inside_closed_walls(xi, domain.segments);
-  circle_events(nl_, k0, nn, R, w.segs, w.ev, w.skip, w.coincident);
+  circle_events(nl_, k0, nn, R, w.segs, w.ev, w.raw, w.packed, w.buckets, w.skip, w.coincident);
   const FreeArcs f = sweep_arcs(nl_, k0, nn, R, w.ev, w.skip, w.segs, centre_in, compute_volume, A_.data() + k0,
                                 compute_volume ? S_.data() + k0 : nullptr, w.sweep, w.retests);
   beta_fs_[i] = f.beta_fs;
@@ -435,7 +492,17 @@ void Geometry::gather_wall_entries() {
   wall_start_.assign(N + 1, 0);
   for (int i = 0; i < N; ++i) wall_start_[i + 1] = wall_start_[i] + static_cast<int>(wall_tmp_[i].size());
   walls_.resize(wall_start_[N]);
+#pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) std::copy(wall_tmp_[i].begin(), wall_tmp_[i].end(), walls_.begin() + wall_start_[i]);
+}
+
+// One pass of reads from j's lists (independent loads that overlap), so that the later loops over
+// i's entries (gradients, fluxes, surface flags) read A_ji in order.
+void Geometry::gather_other_sides() {
+  const int M = static_cast<int>(A_.size());
+  A_ji_.resize(M);
+#pragma omp parallel for schedule(static)
+  for (int k = 0; k < M; ++k) A_ji_[k] = A_[nl_.rev[k]];
 }
 
 // V_i by Green's theorem from the arc sums (own arcs, the reverse entries' S and A) and the wall pieces.
@@ -446,14 +513,17 @@ void Geometry::volumes_from_arcs() {
   for (int i = 0; i < N; ++i) {
     double v = 0.5 * own_arc_[i] + wall_vol_[i];
     for (int k = nl_.start[i]; k < nl_.start[i + 1]; ++k) {
-      const int r = rev_[k];
-      v -= 0.5 * (S_[r] + nl_.xij[k].dot(A_[r]));
+      const int r = nl_.rev[k];
+      v -= 0.5 * (S_[r] + nl_.xij[k].dot(A_ji_[k]));
     }
     volume_[i] = v;
   }
 }
 
 bool Geometry::has_free_surface(int i) const {
+  // No free arc at all (beta_fs exactly zero, the common case inside the liquid): no free surface
+  // unless the particle has no neighbour, without summing the interface areas.
+  if (beta_fs_[i].x() == 0.0 && beta_fs_[i].y() == 0.0) return nl_.size(i) == 0;
   double area = 0.0;
   for (int k = nl_.start[i]; k < nl_.start[i + 1]; ++k) area += gamma(k).norm();
   const double bfs = beta_fs_[i].norm();

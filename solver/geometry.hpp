@@ -23,7 +23,9 @@
 //
 // Algorithm per particle (O(n log n) in its n neighbours): intersection points of C_i with every
 // neighbour circle (entry/exit events) and every wall segment (neutral events), sorted by a
-// pseudo-angle; an incremental sweep keeps the covering set. Arcs outside Omega are found by
+// pseudo-angle; a sweep keeps the covering count. The arc of C_i inside B_j is contiguous (from
+// j's entry to its exit event), so A_ij is a difference of prefix sums of the arc terms: O(n)
+// after the sort instead of O(n sigma) for a per-arc update of every covering neighbour. Arcs outside Omega are found by
 // the parity of wall crossings on the chord from x_i, re-tested at other arc points when the
 // chord passes within round-off of a wall vertex. Arcs shorter than arc_tol are dropped.
 #pragma once
@@ -64,15 +66,18 @@ class Geometry {
  public:
   // Support radius R of every particle. Phases (geometry.cpp): the neighbour list and the reverse
   // entries; per particle the local walls, the events on C_i, the arc sweep and the wall pieces; the
-  // wall entries gathered into CSR; the volumes.
+  // wall entries gathered into CSR; A_ji beside every A_ij; the volumes.
   void compute(const Points& x, const Domain& domain, double R, bool compute_volume);
 
   int size() const { return static_cast<int>(beta_fs_.size()); }
   // Neighbours within 2R: entry k of particle i (k in [start[i], start[i+1])) is j = j[k], x_ij = xij[k].
   const NeighbourList& neighbours() const { return nl_; }
   const Vec2& one_sided(int k) const { return A_[k]; }  // A_ij of entry k
-  int reverse(int k) const { return rev_[k]; }          // the entry j -> i of entry k
-  Vec2 gamma(int k) const { return A_[k] - A_[rev_[k]]; }
+  // A_ji of entry k (= one_sided(reverse(k))), stored beside A_ij so that the loops over i's
+  // entries read it in order instead of from j's list.
+  const Vec2& other_side(int k) const { return A_ji_[k]; }
+  int reverse(int k) const { return nl_.rev[k]; }       // the entry j -> i of entry k
+  Vec2 gamma(int k) const { return A_[k] - A_ji_[k]; }
   const Vec2& free_surface_vector(int i) const { return beta_fs_[i]; }
   const Mat2& free_surface_moment(int i) const { return fs_moment_[i]; }  // T_i (zero unless beta_fs is)
   // The wall entries of particle i (one per wall segment its support reaches, periodic images merged).
@@ -84,7 +89,7 @@ class Geometry {
   // arc weights S (volumes only); per particle beta_fs; the wall entries of all particles in CSR
   // (particle i's are [wall_offsets()[i], wall_offsets()[i + 1])).
   const std::vector<Vec2>& one_sided() const { return A_; }
-  const std::vector<int>& reverse() const { return rev_; }
+  const std::vector<int>& reverse() const { return nl_.rev; }
   const std::vector<double>& arc_weights() const { return S_; }
   const std::vector<Vec2>& free_surface_vectors() const { return beta_fs_; }
   const std::vector<int>& wall_offsets() const { return wall_start_; }
@@ -95,16 +100,16 @@ class Geometry {
  private:
   struct Workspace;  // per-thread scratch of the per-particle phases (geometry.cpp)
   void reset(int N, bool compute_volume);
-  void reverse_entries();
   void particle(int i, const Points& x, const Domain& domain, const std::vector<Vec2>& shifts, double R,
                 bool compute_volume, Workspace& w);
   void gather_wall_entries();
+  void gather_other_sides();
   void volumes_from_arcs();
 
   NeighbourList nl_;
   std::vector<Vec2> A_;          // A_ij for entry k
+  std::vector<Vec2> A_ji_;       // A_ji for entry k
   std::vector<double> S_;        // arc-length weight sum R|a|/(s+ s-) for entry k (volume only)
-  std::vector<int> rev_;         // index of the reverse entry (j -> i)
   std::vector<Vec2> beta_fs_;    // per particle
   std::vector<Mat2> fs_moment_;  // per particle, T_i
   std::vector<double> volume_;   // geometric volume (if computed)

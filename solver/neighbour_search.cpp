@@ -61,6 +61,21 @@ void counts_to_offsets(NeighbourList& out) {
   for (int i = 0; i < N; ++i) out.start[i + 1] += out.start[i];
   out.j.resize(out.start[N]);
   out.xij.resize(out.start[N]);
+  out.rev.resize(out.start[N]);
+}
+
+// rev[k] by binary search in j's sorted list (the lists built from scratch).
+void reverse_by_search(NeighbourList& nl) {
+  const int N = static_cast<int>(nl.start.size()) - 1;
+  nl.rev.resize(nl.j.size());
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
+      const int j = nl.j[k];
+      const auto first = nl.j.begin() + nl.start[j], last = nl.j.begin() + nl.start[j + 1];
+      nl.rev[k] = static_cast<int>(std::lower_bound(first, last, i) - nl.j.begin());
+    }
+  }
 }
 
 }  // namespace
@@ -156,6 +171,7 @@ void find_neighbours(const Points& x, const Domain& domain, double cutoff, Neigh
       out.xij[b + 1] = dd;
     }
   }
+  reverse_by_search(out);
 }
 
 bool NeighbourCache::valid_for(const Points& x, const Domain& domain, double cutoff) const {
@@ -192,6 +208,7 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
   const double cut2 = cutoff * cutoff;
   const int W = static_cast<int>(wide_.j.size());
   d_.resize(W);
+  kept_.resize(W);
   out.start.assign(N + 1, 0);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
@@ -204,6 +221,7 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
     out.start[i + 1] = n;
   }
   counts_to_offsets(out);
+  source_.resize(out.start[N]);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     int m = out.start[i];
@@ -211,10 +229,17 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
       if (d_[k].squaredNorm() < cut2) {
         out.j[m] = wide_.j[k];
         out.xij[m] = d_[k];
+        source_[m] = k;
+        kept_[k] = m;
         ++m;
+      } else {
+        kept_[k] = -1;
       }
     }
   }
+  const int M = out.start[N];
+#pragma omp parallel for schedule(static)
+  for (int m = 0; m < M; ++m) out.rev[m] = kept_[wide_.rev[source_[m]]];
 }
 
 void find_neighbours_brute_force(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
@@ -233,6 +258,7 @@ void find_neighbours_brute_force(const Points& x, const Domain& domain, double c
     }
     out.start[i + 1] = static_cast<int>(out.j.size());
   }
+  reverse_by_search(out);
 }
 
 }  // namespace fvpm

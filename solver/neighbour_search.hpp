@@ -2,7 +2,8 @@
 //
 // Output is a CSR list: for particle i, entries k in [start[i], start[i+1]) hold the
 // neighbour index j (ascending) and the minimum-image displacement x_j - x_i, for every
-// j != i with |x_j - x_i| < cutoff. The list is symmetric. Cost O(N) for bounded density.
+// j != i with |x_j - x_i| < cutoff, and rev[k], the entry of j's list that points back to i.
+// The list is symmetric. Cost O(N) for bounded density.
 // Periodic directions must be at least 3 cutoffs long (so every image pair is unique).
 #pragma once
 
@@ -17,6 +18,7 @@ struct NeighbourList {
   std::vector<int> start;  // size N+1
   std::vector<int> j;      // neighbour index
   std::vector<Vec2> xij;   // x_j - x_i (minimum image)
+  std::vector<int> rev;    // the entry j -> i of entry k
   int size(int i) const { return start[i + 1] - start[i]; }
 };
 
@@ -32,7 +34,10 @@ void find_neighbours(const Points& x, const Domain& domain, double cutoff, Neigh
 // Output contract: out is exactly the list of every j != i with |d| < c, j ascending, and
 // d = xij = min_image(x_j - x_i) computed from the current positions, so the result depends on
 // x alone, not on when the list was last rebuilt (find_neighbours_brute_force gives the same
-// numbers bit for bit). Throws std::invalid_argument as find_neighbours does.
+// numbers bit for bit). Throws std::invalid_argument as find_neighbours does. The reverse
+// entries come from the wide list's (found once per rebuild) through the map wide -> filtered
+// entry, with no search per call: the filter keeps a pair in both directions or in neither,
+// because min_image(-d) = -min_image(d) exactly.
 class NeighbourCache {
  public:
   explicit NeighbourCache(double skin_fraction = 0.1) : skin_fraction_(skin_fraction) {}
@@ -45,6 +50,8 @@ class NeighbourCache {
   double skin_fraction_;
   NeighbourList wide_;  // neighbours within cutoff_ + skin_ at x_ref_
   std::vector<Vec2> d_; // current displacement of every wide_ entry
+  std::vector<int> kept_;   // filtered entry of every wide_ entry (-1: beyond the cutoff)
+  std::vector<int> source_; // wide_ entry of every filtered entry
   Points x_ref_;
   double cutoff_ = -1.0, skin_ = 0.0;
   bool periodic_[kDim] = {false, false};

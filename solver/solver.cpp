@@ -24,6 +24,13 @@ constexpr double kBodyForceNumber = 0.25;
 // A particle counts as at the cap (diagnostic cap_fraction) when |delta| >= cap (1 - kAtCap).
 constexpr double kAtCap = 1e-9;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double max_norm(const Points& v) {
+  const int N = static_cast<int>(v.cols());
+  double m2 = 0.0;
+#pragma omp parallel for schedule(static) reduction(max : m2)
+  for (int i = 0; i < N; ++i) m2 = std::max(m2, v.col(i).squaredNorm());
+  return std::sqrt(m2);
+}
 }  // namespace
 
 Solver::Solver(const Case& c, std::unique_ptr<TransportCorrection> correction, const SolverOptions& options)
@@ -71,19 +78,20 @@ Solver::Solver(const Case& c, std::unique_ptr<TransportCorrection> correction, c
 void Solver::update_primitives(const ParticleState& s) {
   const int N = s.size();
   prim_.resize(N);
+  const TaitEval eos(eos_);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     const double rho = s.mass[i] / s.volume[i];
     prim_.rho[i] = rho;
     prim_.u.col(i) = s.momentum.col(i) / s.mass[i];
-    prim_.p[i] = eos_.pressure(rho);
-    prim_.c[i] = eos_.sound_speed(rho);
+    eos.state(rho, prim_.p[i], prim_.c[i]);
   }
 }
 
 double Solver::stable_dt() const {
   double smax = 0.0;
   const int N = size();
+#pragma omp parallel for schedule(static) reduction(max : smax)
   for (int i = 0; i < N; ++i) smax = std::max(smax, prim_.c[i] + prim_.u.col(i).norm());
   smax += max_delta_;
   double dt = opt_.cfl * dx_ / smax;
@@ -103,11 +111,12 @@ void Solver::move_walls(double t) {
   }
 }
 
-void Solver::evaluate(const ParticleState& s, double t, double dt, Rates& rates, bool first_stage) {
+void Solver::evaluate(const ParticleState& s, double t, double dt, Rates* rates, bool first_stage, bool volumes) {
   const int N = s.size();
   move_walls(t);
   auto t0 = Clock::now();
-  geom_.compute(s.x, domain_, 2.0 * h_, false);
+  volumes_at_state_ = false;
+  geom_.compute(s.x, domain_, 2.0 * h_, volumes);
   timers_.geometry += seconds_since(t0);
   const NeighbourList& nl = geom_.neighbours();
 
@@ -160,7 +169,10 @@ void Solver::evaluate(const ParticleState& s, double t, double dt, Rates& rates,
 
   t0 = Clock::now();
   FluxInput fin{geom_, domain_, prim_, s.x, xdot_, s.volume, walls_, eos_, mu_, dx_, t, case_->body_force(t)};
-  flux_.evaluate(fin, rates);
+  if (rates)
+    flux_.evaluate(fin, *rates);
+  else
+    flux_.evaluate_gradients(fin);
   diag_.guard_activations += flux_.guard_activations();
   timers_.fluxes += seconds_since(t0);
 }
@@ -172,7 +184,16 @@ void Solver::apply_wall_standoff(double t) {
 
 Health Solver::check(const ParticleState& s) const {
   const int N = s.size();
+  // A parallel scan for the first bad particle, then its message (the same particle as a serial
+  // scan would report).
+  int bad = N;
+#pragma omp parallel for schedule(static) reduction(min : bad)
   for (int i = 0; i < N; ++i) {
+    if (!std::isfinite(s.mass[i]) || !std::isfinite(s.volume[i]) || !s.momentum.col(i).allFinite() ||
+        !s.x.col(i).allFinite() || s.volume[i] <= 0.0 || s.mass[i] <= 0.0)
+      bad = std::min(bad, i);
+  }
+  for (int i = bad; i < N; ++i) {
     if (!std::isfinite(s.mass[i]) || !std::isfinite(s.volume[i]) || !s.momentum.col(i).allFinite() ||
         !s.x.col(i).allFinite())
       return {false, fmt::format("non-finite value at particle ({:.4g}, {:.4g})", s.x(0, i), s.x(1, i))};
@@ -202,7 +223,7 @@ Health Solver::step(double dt_max) {
   diag_.guard_activations = 0;
 
   // Stage 1 at U^n.
-  evaluate(state_, t_, dt_stable, k1_, true);
+  evaluate(state_, t_, dt_stable, &k1_, true);
   if (diag_.min_spacing < opt_.min_spacing_stop) {
     const NeighbourList& nl = geom_.neighbours();
     int where = 0;
@@ -221,25 +242,32 @@ Health Solver::step(double dt_max) {
     return {false, fmt::format("a particle crossed a wall: {:.3g} dx outside at ({:.4g}, {:.4g})", diag_.max_penetration,
                                diag_.deepest_crossing.x(), diag_.deepest_crossing.y())};
   xdot1_ = xdot_;
-  const double md1 = delta_.colwise().norm().maxCoeff();
+  const double md1 = max_norm(delta_);
 
   auto t0 = Clock::now();
-  stage_.x = state_.x + dt * xdot1_;
-  stage_.mass = state_.mass + dt * k1_.dmass;
-  stage_.momentum = state_.momentum + dt * k1_.dmomentum;
-  stage_.volume = state_.volume + dt * k1_.dvolume;
+  stage_.resize(N);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    stage_.x.col(i) = state_.x.col(i) + dt * xdot1_.col(i);
+    stage_.mass[i] = state_.mass[i] + dt * k1_.dmass[i];
+    stage_.momentum.col(i) = state_.momentum.col(i) + dt * k1_.dmomentum.col(i);
+    stage_.volume[i] = state_.volume[i] + dt * k1_.dvolume[i];
+  }
   timers_.update += seconds_since(t0);
   if (Health h = check(stage_); !h.ok) return h;
 
   // Stage 2 at U^(1); Heun's combination U^(n+1) = U^n + dt/2 (k1 + k2).
-  evaluate(stage_, t_ + dt, dt_stable, k2_, false);
+  evaluate(stage_, t_ + dt, dt_stable, &k2_, false);
   if (Health h = check_voids(t_ + dt); !h.ok) return h;
   t0 = Clock::now();
-  stage_.x = state_.x + 0.5 * dt * (xdot1_ + xdot_);
-  stage_.mass = state_.mass + 0.5 * dt * (k1_.dmass + k2_.dmass);
-  stage_.momentum = state_.momentum + 0.5 * dt * (k1_.dmomentum + k2_.dmomentum);
-  stage_.volume = state_.volume + 0.5 * dt * (k1_.dvolume + k2_.dvolume);
-  for (int i = 0; i < N; ++i) stage_.x.col(i) = domain_.wrap(stage_.x.col(i));
+  const double hdt = 0.5 * dt;
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    stage_.x.col(i) = domain_.wrap(Vec2(state_.x.col(i) + hdt * (xdot1_.col(i) + xdot_.col(i))));
+    stage_.mass[i] = state_.mass[i] + hdt * (k1_.dmass[i] + k2_.dmass[i]);
+    stage_.momentum.col(i) = state_.momentum.col(i) + hdt * (k1_.dmomentum.col(i) + k2_.dmomentum.col(i));
+    stage_.volume[i] = state_.volume[i] + hdt * (k1_.dvolume[i] + k2_.dvolume[i]);
+  }
   timers_.update += seconds_since(t0);
   if (Health h = check(stage_); !h.ok) return h;
 
@@ -248,15 +276,15 @@ Health Solver::step(double dt_max) {
   move_walls(t_);
   dt_ = dt;
   ++steps_;
-  max_delta_ = std::max(md1, delta_.colwise().norm().maxCoeff());
+  max_delta_ = std::max(md1, max_norm(delta_));
   update_primitives(state_);
   return {};
 }
 
 void Solver::refresh() {
   move_walls(t_);  // a failed step may have left the walls at its stage time
-  Rates r;
-  evaluate(state_, t_, stable_dt(), r, true);
+  evaluate(state_, t_, stable_dt(), nullptr, true, true);
+  volumes_at_state_ = true;
   const int N = size();
   const Eigen::VectorXd mag = delta_.colwise().norm();
   max_delta_ = N ? mag.maxCoeff() : 0.0;
@@ -288,6 +316,7 @@ void Solver::restore(RestartPoint p) {
 }
 
 std::vector<double> Solver::geometric_volume() {
+  if (volumes_at_state_) return geom_.volumes();
   Geometry g;
   g.compute(state_.x, domain_, 2.0 * h_, true);
   return g.volumes();

@@ -68,8 +68,11 @@ class Solver {
   // Advance one step, dt = min(stable dt, dt_max). On a breakdown the state is restored.
   Health step(double dt_max);
   // Recompute geometry, primitives and the transport velocity at the current state (for output).
+  // The rates are not needed there: only the gradient phase of the fluxes runs (for its guard
+  // count), and the geometry computes the exact volumes as well.
   void refresh();
-  // Geometric volumes at the current state (exact, for diagnostics).
+  // Geometric volumes at the current state (exact, for diagnostics): those of the last refresh()
+  // while the state has not moved on, else from a fresh geometry.
   std::vector<double> geometric_volume();
 
   // Continue from a stored point (`fvpm resume`). Ends with refresh(), as an output does, so a run
@@ -106,7 +109,10 @@ class Solver {
   const std::vector<VoidEvent>& void_events() const { return void_events_; }
 
  private:
-  void evaluate(const ParticleState& s, double t, double dt, Rates& rates, bool first_stage);
+  // One right-hand side at state s: geometry, primitives, surface flags, transport velocity and,
+  // with rates given, the fluxes (without: their gradient phase only). `volumes`: the geometry
+  // also computes the exact volumes.
+  void evaluate(const ParticleState& s, double t, double dt, Rates* rates, bool first_stage, bool volumes = false);
   void update_primitives(const ParticleState& s);
   Health check(const ParticleState& s) const;
   Health check_voids(double t);
@@ -138,6 +144,7 @@ class Solver {
   Timers timers_;
   double t_ = 0.0, dt_ = 0.0;
   long steps_ = 0;
+  bool volumes_at_state_ = false;  // geom_ holds the exact volumes of state_ (set by refresh())
   double max_delta_ = 0.0;
   std::vector<VoidEvent> void_events_;
 };

@@ -22,6 +22,7 @@ template <class WallVelocity>
 void cut_wallward(const Geometry& g, const Domain& domain, double distance, Points& v, WallVelocity&& wall_velocity) {
   if (distance <= 0.0) return;
   const int N = static_cast<int>(v.cols());
+#pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     for (const WallEntry& we : g.wall_entries(i)) {
       if (we.distance >= distance) continue;

@@ -224,6 +224,23 @@ TEST(NeighbourSearch, ShortPeriodicBoxThrows) {
 // The Verlet list gives, at every call, the brute-force list bit for bit (same j, same order,
 // xij = min_image(x_j - x_i) exactly), while particles drift across periodic seams and through a
 // non-periodic box; it rebuilds only when some particle has moved more than half the skin.
+TEST(NeighbourSearch, ReverseEntriesPointBack) {
+  const Domain dom = box({0, 0}, {1, 1}, true, false);
+  const Points x = random_cloud(300, {0, 0}, {1, 1}, 5);
+  NeighbourList nl;
+  fvpm::find_neighbours(x, dom, 0.12, nl);
+  ASSERT_EQ(nl.rev.size(), nl.j.size());
+  const int N = static_cast<int>(x.cols());
+  for (int i = 0; i < N; ++i)
+    for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
+      const int r = nl.rev[k], j = nl.j[k];
+      ASSERT_GE(r, nl.start[j]);
+      ASSERT_LT(r, nl.start[j + 1]);
+      EXPECT_EQ(nl.j[r], i);
+      EXPECT_EQ(nl.rev[r], k);
+    }
+}
+
 TEST(NeighbourCache, EqualsTheBruteForceListBitForBitWhileParticlesMove) {
   for (const bool periodic : {true, false}) {
     SCOPED_TRACE(periodic ? "periodic" : "closed box");
@@ -246,6 +263,8 @@ TEST(NeighbourCache, EqualsTheBruteForceListBitForBitWhileParticlesMove) {
       ASSERT_EQ(got.start, ref.start) << "call " << c;
       ASSERT_EQ(got.j, ref.j) << "call " << c;
       for (std::size_t k = 0; k < ref.xij.size(); ++k) ASSERT_EQ(got.xij[k], ref.xij[k]) << "call " << c << ", entry " << k;
+      // The reverse entries through the wide list's map equal the searched ones.
+      ASSERT_EQ(got.rev, ref.rev) << "call " << c;
       x += 0.001 * v;  // 0.001 per call: rebuilds every 5th call at the most
       for (int i = 0; i < x.cols(); ++i) x.col(i) = dom.wrap(x.col(i));
     }
