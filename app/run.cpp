@@ -1,5 +1,7 @@
 #include "app/run.hpp"
+#include "app/thread_governor.hpp"
 
+#include <malloc.h>
 #include <signal.h>
 #include <unistd.h>
 
@@ -126,6 +128,7 @@ class RunFileOutput final : public RunHooks {
   }
   void series_row() override { writer_.append_series(output_series(sim_)); }
   bool after_step() override {
+    threads_.tick();
     if (!quiet_ && seconds_since(last_print_) > (tty_ ? kProgressSecondsTty : kProgressSecondsLog)) print_progress();
     return true;
   }
@@ -153,6 +156,7 @@ class RunFileOutput final : public RunHooks {
 
   Simulation& sim_;
   RunWriter& writer_;
+  ThreadGovernor threads_;
   bool quiet_, tty_;
   double wall_before_, t_start_;
   long steps_start_;
@@ -503,14 +507,28 @@ int resume_command(const ResumeCommand& cmd) {
 
 namespace {
 constexpr int kBenchWarmUpSteps = 2;  // neighbour lists and caches settle before timing
+
+// Resident set size of the process now (Linux /proc/self/statm), in bytes; 0 if unreadable.
+double resident_bytes() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (!f) return 0.0;
+  long size = 0, resident = 0;
+  const int got = std::fscanf(f, "%ld %ld", &size, &resident);
+  std::fclose(f);
+  return got == 2 ? double(resident) * double(sysconf(_SC_PAGESIZE)) : 0.0;
+}
 }  // namespace
 
 int bench_command(const std::vector<int>& sizes, int steps, const std::string& correction) {
   std::printf("Taylor-Green benchmark, correction '%s', %d steps per size (after %d warm-up steps)\n",
               correction.c_str(), steps, kBenchWarmUpSteps);
-  std::printf("%6s %9s %12s %12s %10s %10s %10s\n", "nx", "particles", "s/step", "p-steps/s", "geometry", "fluxes",
-              "correction");
+  std::printf("%6s %9s %12s %12s %10s %10s %10s %12s\n", "nx", "particles", "s/step", "p-steps/s", "geometry", "fluxes",
+              "correction", "kB/particle");
   for (int n : sizes) {
+    // Memory per particle: the resident set after the timed steps less the one before the case
+    // was loaded (each size's simulation is freed and its heap returned before the next).
+    malloc_trim(0);
+    const double rss0 = resident_bytes();
     std::optional<Simulation> loaded = load_or_report([&] {
       return load_simulation_from_string("[case]\ntype = \"taylor_green\"\n", "bench",
                                          {"discretisation.nx=" + std::to_string(n), "correction.type=" + correction});
@@ -530,8 +548,10 @@ int bench_command(const std::vector<int>& sizes, int steps, const std::string& c
     const double wall = std::chrono::duration<double>(Clock::now() - w0).count();
     const Timers t1 = s.timers();
     const double geo = t1.geometry - t0.geometry, flx = t1.fluxes - t0.fluxes, cor = t1.correction - t0.correction;
-    std::printf("%6d %9d %12.4e %12.4e %9.1f%% %9.1f%% %9.1f%%\n", n, s.size(), wall / steps,
-                double(s.size()) * steps / wall, 100 * geo / wall, 100 * flx / wall, 100 * cor / wall);
+    const double per_particle = (resident_bytes() - rss0) / double(s.size());
+    std::printf("%6d %9d %12.4e %12.4e %9.1f%% %9.1f%% %9.1f%% %12.2f\n", n, s.size(), wall / steps,
+                double(s.size()) * steps / wall, 100 * geo / wall, 100 * flx / wall, 100 * cor / wall,
+                per_particle / 1024.0);
   }
   return kExitOk;
 }

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <omp.h>
+
 namespace fvpm {
 
 void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::vector<SurfaceKind>& kind) {
@@ -27,14 +29,21 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
   const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / c)), ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / c));
   std::vector<int> cell(static_cast<std::size_t>(nx) * ny, 0);  // 0 uncovered, 1 covered, 2 outside (filled)
   const int rc = static_cast<int>(std::ceil(R / c));
-  for (int i = 0; i < N; ++i) {
-    const double px = (in.x(0, i) - lo.x()) / c - 0.5, py = (in.x(1, i) - lo.y()) / c - 0.5;
-    const int cx = static_cast<int>(std::lround(px)), cy = static_cast<int>(std::lround(py));
-    for (int y = std::max(0, cy - rc); y <= std::min(ny - 1, cy + rc); ++y)
-      for (int x = std::max(0, cx - rc); x <= std::min(nx - 1, cx + rc); ++x) {
-        const double ddx = (x - px) * c, ddy = (y - py) * c;
-        if (ddx * ddx + ddy * ddy < R * R) cell[static_cast<std::size_t>(y) * nx + x] = 1;
-      }
+  // Painted in parallel by strips of rows: each thread paints only its own rows, of every disc that
+  // reaches them, so no cell is written by two threads.
+#pragma omp parallel
+  {
+    const int T = omp_get_num_threads(), t = omp_get_thread_num();
+    const int y0 = static_cast<int>(static_cast<long>(ny) * t / T), y1 = static_cast<int>(static_cast<long>(ny) * (t + 1) / T);
+    for (int i = 0; i < N; ++i) {
+      const double px = (in.x(0, i) - lo.x()) / c - 0.5, py = (in.x(1, i) - lo.y()) / c - 0.5;
+      const int cx = static_cast<int>(std::lround(px)), cy = static_cast<int>(std::lround(py));
+      for (int y = std::max(y0, cy - rc); y <= std::min(y1 - 1, cy + rc); ++y)
+        for (int x = std::max(0, cx - rc); x <= std::min(nx - 1, cx + rc); ++x) {
+          const double ddx = (x - px) * c, ddy = (y - py) * c;
+          if (ddx * ddx + ddy * ddy < R * R) cell[static_cast<std::size_t>(y) * nx + x] = 1;
+        }
+    }
   }
   // Flood fill of the uncovered cells connected to the border.
   std::vector<int> stack;

@@ -13,6 +13,7 @@ std::vector<double> nearest_neighbour_distances(const Geometry& g, double dx, do
   const NeighbourList& nl = g.neighbours();
   const int N = static_cast<int>(nl.start.size()) - 1;
   std::vector<double> nn(std::max(N, 0));
+#pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     double best = std::numeric_limits<double>::infinity();
     for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) best = std::min(best, nl.xij[k].squaredNorm());
@@ -62,9 +63,17 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Ge
   const CubicSpline W(dx);
   const double rs2 = W.support() * W.support();
   const std::vector<double> nn = nearest_neighbour_distances(g, dx, R);
-  double ks_max = 0, ks_sq = 0, an_min = 1, an_sum = 0;
-  int n_int = 0;
+  // Per particle in parallel (|kernel sum - 1| and the anisotropy ratio of the interior ones), then
+  // the sums in particle order, so that the result does not depend on the thread count.
+  std::vector<double> dev(N), ratio(N);
+  std::vector<char> counted(N);
+#pragma omp parallel for schedule(dynamic, 64)
   for (int i = 0; i < N; ++i) {
+    counted[i] = 0;
+    bool interior = !(surface.size() == static_cast<std::size_t>(N) && surface[i]);
+    for (const auto& s : domain.segments)
+      if (interior && distance_to_segment(x.col(i), s) < 2.0 * dx) interior = false;
+    if (!interior) continue;
     double ks = W.W(0.0) * V[i];
     Mat2 T = Mat2::Zero();
     for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
@@ -72,23 +81,26 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Ge
       const double r2 = d.squaredNorm();
       if (r2 < rs2 && r2 > 0) {
         const double r = std::sqrt(r2);
-        ks += W.W(r) * V[nl.j[k]];
-        T += W.W(r) * (d / r) * (d / r).transpose();
+        const double w = W.W(r);
+        ks += w * V[nl.j[k]];
+        T += w * (d / r) * (d / r).transpose();
       }
     }
-    bool interior = !(surface.size() == static_cast<std::size_t>(N) && surface[i]);
-    for (const auto& s : domain.segments)
-      if (interior && distance_to_segment(x.col(i), s) < 2.0 * dx) interior = false;
-    if (!interior) continue;
-    ++n_int;
-    const double dev = std::abs(ks - 1.0);
-    ks_max = std::max(ks_max, dev);
-    ks_sq += dev * dev;
+    counted[i] = 1;
+    dev[i] = std::abs(ks - 1.0);
     Eigen::SelfAdjointEigenSolver<Mat2> es(T);
     const double lmax = es.eigenvalues()[1];
-    const double ratio = lmax > 0 ? es.eigenvalues()[0] / lmax : 0.0;
-    an_min = std::min(an_min, ratio);
-    an_sum += ratio;
+    ratio[i] = lmax > 0 ? es.eigenvalues()[0] / lmax : 0.0;
+  }
+  double ks_max = 0, ks_sq = 0, an_min = 1, an_sum = 0;
+  int n_int = 0;
+  for (int i = 0; i < N; ++i) {
+    if (!counted[i]) continue;
+    ++n_int;
+    ks_max = std::max(ks_max, dev[i]);
+    ks_sq += dev[i] * dev[i];
+    an_min = std::min(an_min, ratio[i]);
+    an_sum += ratio[i];
   }
   double s = 0, s2 = 0;
   for (double v : nn) {
@@ -137,31 +149,44 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Ge
   const double gstep = 0.25 * dx;
   const int gx = static_cast<int>(std::floor((hi.x() - lo.x()) / gstep)) + 1,
             gy = static_cast<int>(std::floor((hi.y() - lo.y()) / gstep)) + 1;
-  const int reach = 2;  // buckets: search radius 2R, beyond that report 2R
+  // Search radius 2R (beyond it report 2R); with a free surface only points within R of a particle
+  // count, and those have their nearest particle in the 3 x 3 buckets around them.
+  const int reach = free_surface_case ? 1 : 2;
   const bool closed = domain.closed && !free_surface_case;
   double vmax = 0.0;
-#pragma omp parallel for schedule(static) reduction(max : vmax)
-  for (int a = 0; a < gx; ++a) {
-    for (int b = 0; b < gy; ++b) {
-      const Vec2 p(lo.x() + a * gstep, lo.y() + b * gstep);  // includes the lattice's empty corners
-      if (closed && !inside_closed_walls(p, domain.segments)) continue;
-      int ix, iy;
-      bucket_of(p, ix, iy);
-      double best = 4.0 * R * R;
-      for (int dy = -reach; dy <= reach; ++dy)
-        for (int dxb = -reach; dxb <= reach; ++dxb) {
-          int xx = ix + dxb, yy = iy + dy;
-          if (domain.periodic[0]) xx = ((xx % bx) + bx) % bx;
-          if (domain.periodic[1]) yy = ((yy % by) + by) % by;
-          if (xx < 0 || xx >= bx || yy < 0 || yy >= by) continue;
-          for (int j : bucket[static_cast<std::size_t>(yy) * bx + xx]) {
-            const double d2 = domain.min_image(Vec2(x.col(j)) - p).squaredNorm();
-            best = std::min(best, d2);
-          }
+#pragma omp parallel reduction(max : vmax)
+  {
+    std::vector<int> cand;  // the particles of the buckets around the current bucket
+    int cand_ix = -1, cand_iy = -1;
+#pragma omp for schedule(static)
+    for (int a = 0; a < gx; ++a) {
+      cand_ix = -1;
+      for (int b = 0; b < gy; ++b) {
+        const Vec2 p(lo.x() + a * gstep, lo.y() + b * gstep);  // includes the lattice's empty corners
+        if (closed && !inside_closed_walls(p, domain.segments)) continue;
+        int ix, iy;
+        bucket_of(p, ix, iy);
+        if (ix != cand_ix || iy != cand_iy) {  // consecutive points mostly share a bucket
+          cand_ix = ix;
+          cand_iy = iy;
+          cand.clear();
+          for (int dy = -reach; dy <= reach; ++dy)
+            for (int dxb = -reach; dxb <= reach; ++dxb) {
+              int xx = ix + dxb, yy = iy + dy;
+              if (domain.periodic[0]) xx = ((xx % bx) + bx) % bx;
+              if (domain.periodic[1]) yy = ((yy % by) + by) % by;
+              if (xx < 0 || xx >= bx || yy < 0 || yy >= by) continue;
+              const auto& bk = bucket[static_cast<std::size_t>(yy) * bx + xx];
+              cand.insert(cand.end(), bk.begin(), bk.end());
+            }
         }
-      const double d = std::sqrt(best);
-      if (free_surface_case && d > R) continue;
-      vmax = std::max(vmax, d);
+        if (free_surface_case && cand.empty()) continue;  // nothing within R
+        double best = 4.0 * R * R;
+        for (int j : cand) best = std::min(best, domain.min_image(Vec2(x.col(j)) - p).squaredNorm());
+        const double d = std::sqrt(best);
+        if (free_surface_case && d > R) continue;
+        vmax = std::max(vmax, d);
+      }
     }
   }
   m.void_radius = vmax / dx;
