@@ -24,6 +24,12 @@ double process_cpu_seconds() {
 }
 }  // namespace
 
+int governed_threads(double used, int current, int max, bool probe_due) {
+  if (used < current - kShortfall) return std::clamp(static_cast<int>(std::lround(used)), 1, max);
+  if (current < max && probe_due) return max;  // try the full count for one interval
+  return current;
+}
+
 ThreadGovernor::ThreadGovernor() {
   const char* env = std::getenv("OMP_NUM_THREADS");
   if (env && *env) return;  // the user's count is kept
@@ -43,12 +49,9 @@ void ThreadGovernor::tick() {
   const double wall = std::chrono::duration<double>(now - wall0_).count();
   if (wall < kIntervalSeconds) return;
   const double used = (process_cpu_seconds() - cpu0_) / wall;  // cores used in the interval
-  int next = current_;
-  if (used < current_ - kShortfall) next = std::clamp(static_cast<int>(std::lround(used)), 1, max_);
-  else if (current_ < max_ && std::chrono::duration<double>(now - last_probe_).count() > kProbeSeconds) {
-    next = max_;  // try the full count for one interval
-    last_probe_ = now;
-  }
+  const bool probe_due = std::chrono::duration<double>(now - last_probe_).count() > kProbeSeconds;
+  const int next = governed_threads(used, current_, max_, probe_due);
+  if (next > current_) last_probe_ = now;
   if (std::getenv("FVPM_TRACE_THREADS")) std::fprintf(stderr, "governor: used %.2f of %d\n", used, current_);
   if (next != current_) {
     current_ = next;

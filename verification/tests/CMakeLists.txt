@@ -18,6 +18,7 @@ target_link_libraries(test_hdf5_writer PRIVATE hdf5::hdf5)
 fvpm_test(test_free_stream unit test_free_stream.cpp)
 fvpm_test(test_taylor_green verification test_taylor_green.cpp)
 fvpm_test(test_cli unit test_cli.cpp)
+fvpm_test(test_thread_governor unit test_thread_governor.cpp)
 target_link_libraries(test_cli PRIVATE hdf5::hdf5)
 add_dependencies(test_cli fvpm)
 
