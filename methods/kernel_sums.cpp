@@ -1,6 +1,7 @@
 #include "methods/kernel_sums.hpp"
 
 #include "methods/correction_params.hpp"
+#include "solver/segment_grid.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -66,24 +67,27 @@ void wall_kernel_sums(const CorrectionContext& in, const CubicSpline& W, const W
   const double dx = in.dx, V0 = dx * dx;
   const double rL = p.reach_radius * dx, off = p.offset * dx;
   const std::vector<Vec2> shifts = in.domain.image_shifts();
+  // A segment adds only where the circle of radius rL cuts it: the images within rL, in the order
+  // of the segments and their images (solver/segment_grid.hpp).
+  SegmentGrid near;
+  near.build(in.domain, shifts, in.x, rL);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     const Vec2 xi = in.x.col(i);
     Vec2 gi = Vec2::Zero();
     double si = 0.0;
-    for (const auto& seg : in.domain.segments) {
+    for (const WallImage& w : near.near(xi)) {
+      const WallSegment& seg = in.domain.segments[w.segment];
       const Vec2 n = seg.normal();
-      for (const Vec2& sh : shifts) {
-        const Vec2 a = seg.a + sh, b = seg.b + sh;
-        const double d = (a - xi).dot(n);
-        if (d <= 0.0 || d >= W.support()) continue;
-        const double L = clipped_length(a, b, xi, rL);
-        if (L == 0.0) continue;
-        const double r = d + off;
-        const double wgt = L / dx * V0;
-        gi -= W.dW(r) * wgt * n;
-        si += W.W(r) * wgt;
-      }
+      const Vec2 a = seg.a + shifts[w.shift], b = seg.b + shifts[w.shift];
+      const double d = (a - xi).dot(n);
+      if (d <= 0.0 || d >= W.support()) continue;
+      const double L = clipped_length(a, b, xi, rL);
+      if (L == 0.0) continue;
+      const double r = d + off;
+      const double wgt = L / dx * V0;
+      gi -= W.dW(r) * wgt * n;
+      si += W.W(r) * wgt;
     }
     grad.col(i) = gi;
     sum[i] = si;

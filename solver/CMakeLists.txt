@@ -4,6 +4,7 @@ add_library(fvpm_solver
   hdf5_writer.cpp
   neighbour_search.cpp
   geometry.cpp
+  segment_grid.cpp
   fluxes.cpp
   solver.cpp
   run_driver.cpp

@@ -123,16 +123,16 @@ inline double point_segment_distance2(const Vec2& a, const Vec2& b) {  // from t
   return (a + t * e).squaredNorm();
 }
 
-// Segments (and their periodic images) that reach into B_i, relative to x_i.
-void local_segments(const Domain& domain, const std::vector<Vec2>& shifts, const Vec2& xi, double R2,
-                    std::vector<LocalSegment>& segs) {
+// Segments (and their periodic images) that reach into B_i, relative to x_i, in the order of the
+// segments and their images (the grid's candidates are in that order).
+void local_segments(const Domain& domain, const std::vector<Vec2>& shifts, const SegmentGrid& grid, const Vec2& xi,
+                    double R2, std::vector<LocalSegment>& segs) {
   segs.clear();
-  for (std::size_t s = 0; s < domain.segments.size(); ++s) {
-    const auto& seg = domain.segments[s];
-    for (const Vec2& sh : shifts) {
-      const Vec2 a = seg.a + sh - xi, b = seg.b + sh - xi;
-      if (point_segment_distance2(a, b) < R2) segs.push_back({a, b, seg.normal(), static_cast<int>(s)});
-    }
+  for (const WallImage& w : grid.near(xi)) {
+    const auto& seg = domain.segments[w.segment];
+    const Vec2& sh = shifts[w.shift];
+    const Vec2 a = seg.a + sh - xi, b = seg.b + sh - xi;
+    if (point_segment_distance2(a, b) < R2) segs.push_back({a, b, seg.normal(), w.segment});
   }
 }
 
@@ -435,6 +435,7 @@ void Geometry::compute(const Points& x, const Domain& domain, double R, bool com
   reset(N, compute_volume);
 
   const std::vector<Vec2> shifts = domain.image_shifts();
+  walls_near_.build(domain, shifts, x, R);
   int retests = 0, coincident = 0, max_nb = 0;
 #pragma omp parallel reduction(+ : retests, coincident) reduction(max : max_nb)
   {
@@ -473,7 +474,7 @@ void Geometry::particle(int i, const Points& x, const Domain& domain, const std:
   const Vec2 xi = x.col(i);
   const int k0 = nl_.start[i], nn = nl_.size(i);
   w.max_neighbours = std::max(w.max_neighbours, nn);
-  local_segments(domain, shifts, xi, R * R, w.segs);
+  local_segments(domain, shifts, walls_near_, xi, R * R, w.segs);
   // The chord parity counts crossings from x_i, so it says "inside" relative to the centre's own
   // side. A centre pushed slightly through a wall of a closed domain (a Lagrangian particle on a
   // floor) is outside: flip, so that its support still keeps the part inside Omega.

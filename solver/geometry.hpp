@@ -35,6 +35,7 @@
 
 #include "solver/domain.hpp"
 #include "solver/neighbour_search.hpp"
+#include "solver/segment_grid.hpp"
 #include "solver/types.hpp"
 
 namespace fvpm {
@@ -118,6 +119,7 @@ class Geometry {
   GeometryStats stats_;
 
   NeighbourCache neighbours_;    // Verlet list: rebuilt only when particles have moved far enough
+  SegmentGrid walls_near_;       // the wall images within R of each cell (rebuilt per compute)
   std::vector<double> own_arc_;  // sum R|a|/sigma- over i's own arcs (volume)
   std::vector<double> wall_vol_; // wall-piece volume term
   std::vector<std::vector<WallEntry>> wall_tmp_;

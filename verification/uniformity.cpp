@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "solver/cubic_spline.hpp"
+#include "solver/segment_grid.hpp"
 
 namespace fvpm {
 
@@ -67,12 +68,15 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Ge
   // the sums in particle order, so that the result does not depend on the thread count.
   std::vector<double> dev(N), ratio(N);
   std::vector<char> counted(N);
+  // Interior: no wall segment (the segments themselves, shift 0) within 2 dx.
+  SegmentGrid near;
+  near.build(domain, {Vec2::Zero()}, x, 2.0 * dx);
 #pragma omp parallel for schedule(dynamic, 64)
   for (int i = 0; i < N; ++i) {
     counted[i] = 0;
     bool interior = !(surface.size() == static_cast<std::size_t>(N) && surface[i]);
-    for (const auto& s : domain.segments)
-      if (interior && distance_to_segment(x.col(i), s) < 2.0 * dx) interior = false;
+    for (const WallImage& w : near.near(x.col(i)))
+      if (interior && distance_to_segment(x.col(i), domain.segments[w.segment]) < 2.0 * dx) interior = false;
     if (!interior) continue;
     double ks = W.W(0.0) * V[i];
     Mat2 T = Mat2::Zero();

@@ -52,6 +52,7 @@ foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_me
 endforeach()
 
 fvpm_test(test_geometry unit test_geometry.cpp)
+fvpm_test(test_segment_grid unit test_segment_grid.cpp)
 fvpm_test(test_neighbour_search unit test_neighbour_search.cpp)
 fvpm_test(test_corrections unit test_corrections.cpp)
 fvpm_test(test_taylor_green_corrections verification test_taylor_green_corrections.cpp)
