@@ -29,7 +29,7 @@ target_link_libraries(test_study_spec PRIVATE fvpm_study)
 add_dependencies(test_study_spec fvpm)
 
 foreach(study taylor_green_convergence_reduced taylor_green_methods_reduced lid_driven_cavity_methods_reduced
-              oscillating_tank_methods_reduced dam_break_reduced)
+              oscillating_tank_methods_reduced dam_break_reduced couette_convergence)
   add_test(NAME study_${study}
            COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_studies.py -k ${study})

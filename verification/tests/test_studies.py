@@ -29,6 +29,12 @@ EXPECTED = {
         "figures": ["figures/convergence_error_L1.png", "figures/convergence_error_L2.png"],
         "failed": [],
     },
+    "couette_convergence": {
+        "runs": [f"{c}_nx{n}" for c in ("none", "oger", "lind", "nestor") for n in (20, 40, 80)],
+        "sections": ["## Convergence", "### error_L1", "### error_L2", "least-squares order", "95 % interval"],
+        "figures": ["figures/convergence_error_L1.png", "figures/convergence_error_L2.png"],
+        "failed": [],
+    },
     "taylor_green_methods_reduced": {
         "runs": ["none", "lind"],
         "sections": ["### Over the whole run"],
