@@ -75,8 +75,10 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Ge
   for (int i = 0; i < N; ++i) {
     counted[i] = 0;
     bool interior = !(surface.size() == static_cast<std::size_t>(N) && surface[i]);
-    for (const WallImage& w : near.near(x.col(i)))
-      if (interior && distance_to_segment(x.col(i), domain.segments[w.segment]) < 2.0 * dx) interior = false;
+    for (const WallImage& w : near.near(x.col(i))) {
+      if (!interior) break;
+      interior = distance_to_segment(x.col(i), domain.segments[w.segment]) >= 2.0 * dx;
+    }
     if (!interior) continue;
     double ks = W.W(0.0) * V[i];
     Mat2 T = Mat2::Zero();
