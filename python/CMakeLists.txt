@@ -1,4 +1,4 @@
-# The `fvpm` Python module (pybind11), importable from the build tree:
+# The `fvpm` Python package (pybind11 extension fvpm._core + Python files), importable from the build tree:
 #   PYTHONPATH=build/python /usr/bin/python3 -c "import fvpm"
 # Debian's interpreter is the one with numpy/h5py/pytest; force it before pybind11 looks for Python
 # (a pyenv `python3` earlier on PATH would otherwise be picked up).
@@ -6,12 +6,31 @@ set(PYTHON_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for th
 set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for the fvpm module" FORCE)
 find_package(pybind11 CONFIG REQUIRED)
 
+# The package build/python/fvpm/ (self-contained; README.md, "Python module"): the extension
+# fvpm/_core.cpython-*.so built here, and the files of FVPM_PYTHON_PACKAGE_FILES linked from
+# python/fvpm/ (symbolic links, so an edit of a .py or .pyi file needs no rebuild).
+set(FVPM_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/fvpm)
+set(FVPM_PYTHON_PACKAGE_FILES __init__.py _reader.py _core.pyi py.typed)
+
 # NO_EXTRAS: no LTO (the solver libraries are not LTO objects) and no stripping.
 pybind11_add_module(fvpm_python NO_EXTRAS fvpm_module.cpp)
 target_link_libraries(fvpm_python PRIVATE fvpm_app fvpm_warnings)
 set_target_properties(fvpm_python PROPERTIES
-  OUTPUT_NAME fvpm
-  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+  OUTPUT_NAME _core
+  LIBRARY_OUTPUT_DIRECTORY ${FVPM_PYTHON_PACKAGE_DIR})
+
+file(MAKE_DIRECTORY ${FVPM_PYTHON_PACKAGE_DIR})
+foreach(f IN LISTS FVPM_PYTHON_PACKAGE_FILES)
+  file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/fvpm/${f} ${FVPM_PYTHON_PACKAGE_DIR}/${f} SYMBOLIC)
+endforeach()
+# The data folder is looked up beside the extension's folder's parent (solver/data_dir.cpp):
+# build/python/share -> build/share keeps `import fvpm` finding build/share/fvpm.
+file(CREATE_LINK ../share ${CMAKE_BINARY_DIR}/python/share SYMBOLIC)
+# The single-file module of earlier builds would be shadowed by the package; remove it.
+file(GLOB _fvpm_old_module ${CMAKE_BINARY_DIR}/python/fvpm.cpython-*.so)
+if(_fvpm_old_module)
+  file(REMOVE ${_fvpm_old_module})
+endif()
 
 if(FVPM_BUILD_TESTS)
   add_test(NAME python_module

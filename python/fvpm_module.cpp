@@ -1,6 +1,8 @@
-// The `fvpm` Python module: the solver, the case loader, the error norms and `fvpm run`, through
+// The extension `fvpm._core` of the `fvpm` Python package (python/fvpm/): the solver, the case loader, the error norms and `fvpm run`, through
 // the same wiring as the executable (app/simulation.hpp), so a run from Python gives the CLI's
-// numbers. The API is documented in kModuleDoc below and in README.md ("Python module").
+// numbers. The API is documented in kModuleDocHead below, in the pybind11 doc arguments (help(fvpm)),
+// in the stubs python/fvpm/_core.pyi (kept equal to this file by python/tests/test_docs_and_stubs.py)
+// and in README.md ("Python module"). The run-file reader fvpm.open_run is Python (fvpm/_reader.py).
 #include <pybind11/pybind11.h>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -32,9 +34,7 @@ namespace {
 
 // The module docstring; the particle fields' lines are generated from the schema's field table
 // (solver/run_file_schema.hpp), whose labels are the properties' and the datasets' names.
-const char* kModuleDocHead = R"(fvpm: the finite volume particle method solver of fvpm-lab.
-
-Build-tree use:  PYTHONPATH=build/python /usr/bin/python3 -c "import fvpm"
+const char* kModuleDocHead = R"(fvpm._core: the compiled part of fvpm (the names are re-exported by fvpm).
 
 Simulation(case_file, overrides=[])
 Simulation.from_string(text, name="string", overrides=[])
@@ -71,7 +71,6 @@ missing, damaged or foreign file raises fvpm.RunFileError (an OSError) naming th
   read_run(path) -> {"schema_version", "attributes", "series"}: root attributes, /series/ arrays
   read_snapshot(path, index=-1) -> {"index", "attributes", "fields"}: one snapshot (-1: the last)
   snapshot_fields() -> [(name, shape, description)]: the table of snapshot fields
-open_run(path) -> h5py.File (read-only) of a run's output
 
 All times are solver time (case time units times time_scale).
 )";
@@ -283,7 +282,9 @@ void bind_errors(py::module_& m) {
     }
   });
 
-  py::register_exception<fvpm::Hdf5Error>(m, "RunFileError", PyExc_OSError);
+  py::object run_file_error = py::register_exception<fvpm::Hdf5Error>(m, "RunFileError", PyExc_OSError);
+  py::setattr(run_file_error, "__doc__",
+              py::str("A run file that is missing, not HDF5, damaged or not an fvpm run file; the message names it."));
 }
 
 // fvpm.Simulation: the case, the solver and the run driver; one property per snapshot field.
@@ -315,30 +316,42 @@ void bind_simulation(py::module_& m) {
       .def("refresh", &PySimulation::refresh,
            "Recompute geometry, primitives and transport velocity at the current state (once per state).")
       .def("series", &PySimulation::series, "Refresh, then the /series/ scalars of an output -> dict.")
-      .def_property_readonly("time", [](PySimulation& s) { return s.solver().time(); })
-      .def_property_readonly("steps", [](PySimulation& s) { return s.solver().steps(); })
-      .def_property_readonly("end_time", [](PySimulation& s) { return s.sim().settings.end; })
-      .def_property_readonly("output_interval", [](PySimulation& s) { return s.sim().settings.output_interval; })
-      .def_property_readonly("time_scale", [](PySimulation& s) { return s.sim().flow_case->time_scale(); })
-      .def_property_readonly("dx", [](PySimulation& s) { return s.solver().dx(); })
-      .def_property_readonly("size", [](PySimulation& s) { return s.solver().size(); })
-      .def_property_readonly("case_type", [](PySimulation& s) { return s.sim().flow_case->type(); })
-      .def_property_readonly("correction_type", [](PySimulation& s) { return s.sim().correction_type; })
-      .def_property_readonly("config_text", [](PySimulation& s) { return s.sim().config.resolved_text(); })
+      .def_property_readonly("time", [](PySimulation& s) { return s.solver().time(); },
+                             "Solver time of the current state.")
+      .def_property_readonly("steps", [](PySimulation& s) { return s.solver().steps(); },
+                             "Steps taken since the start.")
+      .def_property_readonly("end_time", [](PySimulation& s) { return s.sim().settings.end; },
+                             "The case's end time (solver time: time.end times time_scale).")
+      .def_property_readonly("output_interval", [](PySimulation& s) { return s.sim().settings.output_interval; },
+                             "Interval between outputs (solver time).")
+      .def_property_readonly("time_scale", [](PySimulation& s) { return s.sim().flow_case->time_scale(); },
+                             "Solver time per case time unit.")
+      .def_property_readonly("dx", [](PySimulation& s) { return s.solver().dx(); },
+                             "Initial particle spacing (solver length units).")
+      .def_property_readonly("size", [](PySimulation& s) { return s.solver().size(); },
+                             "Number of particles N.")
+      .def_property_readonly("case_type", [](PySimulation& s) { return s.sim().flow_case->type(); },
+                             "The case type (case.type, one of cases()).")
+      .def_property_readonly("correction_type", [](PySimulation& s) { return s.sim().correction_type; },
+                             "The transport velocity correction (correction.type, one of methods()).")
+      .def_property_readonly("config_text", [](PySimulation& s) { return s.sim().config.resolved_text(); },
+                             "The resolved TOML of the case (overrides applied), as stored in a run file.")
       .def_property_readonly("surface",
                              [](PySimulation& s) {
                                const auto& f = s.solver().surface_flags();
                                py::array_t<int> a(py::ssize_t(f.size()));
                                for (std::size_t i = 0; i < f.size(); ++i) a.mutable_data()[i] = f[i];
                                return a;
-                             })
+                             },
+                             "Free-surface flags (N,) int of the last evaluation (geometry diagnostic).")
       .def_property_readonly("beta_fs",
                              [](PySimulation& s) {
                                const auto& g = s.solver().geometry();
                                fvpm::Points p(2, g.size());
                                for (int i = 0; i < g.size(); ++i) p.col(i) = g.free_surface_vector(i);
                                return points_array(p);
-                             })
+                             },
+                             "Free-surface vectors beta_fs (N, 2) of the last evaluation (geometry diagnostic).")
       .def_property_readonly("beta_wall",
                              [](PySimulation& s) {
                                const auto& g = s.solver().geometry();
@@ -346,7 +359,8 @@ void bind_simulation(py::module_& m) {
                                for (int i = 0; i < g.size(); ++i)
                                  for (const fvpm::WallEntry& we : g.wall_entries(i)) p.col(i) += we.beta;
                                return points_array(p);
-                             })
+                             },
+                             "Wall vectors beta_wall (N, 2), summed over each particle's wall entries, of the last evaluation.")
       .def_property_readonly("gamma_area",
                              [](PySimulation& s) {
                                const auto& g = s.solver().geometry();
@@ -354,11 +368,12 @@ void bind_simulation(py::module_& m) {
                                for (int i = 0; i < g.size(); ++i)
                                  for (int k = g.neighbours().start[i]; k < g.neighbours().start[i + 1]; ++k) a[i] += g.gamma(k).norm();
                                return scalars_array(a);
-                             })
+                             },
+                             "sum_j |Gamma_ij| (N,) of the last evaluation (geometry diagnostic).")
       .def("__repr__", [](PySimulation& s) {
         return "<fvpm.Simulation " + s.sim().flow_case->type() + ", correction " + s.sim().correction_type + ", " +
                std::to_string(s.solver().size()) + " particles, t = " + std::to_string(s.solver().time()) + ">";
-      });
+      }, "The case type, correction, particle count and time.");
 }
 
 // The harness's measures: error norms and time-series comparisons.
@@ -445,7 +460,7 @@ void bind_commands(py::module_& m) {
       "units) if given.");
 }
 
-// Run files through the code's reader (app/run_file.hpp), and h5py for everything else.
+// Run files through the code's reader (app/run_file.hpp); fvpm.open_run (h5py) is fvpm/_reader.py.
 void bind_run_files(py::module_& m) {
   m.def("read_run", &read_run, py::arg("path"),
         "A run file's root attributes and /series/ -> {schema_version, attributes, series} (RunFileError if unreadable).");
@@ -460,14 +475,11 @@ void bind_run_files(py::module_& m) {
         return out;
       },
       "The snapshot fields: (name, shape, description); name = dataset = Simulation property.");
-  m.def(
-      "open_run", [](const std::string& path) { return py::module_::import("h5py").attr("File")(path, "r"); },
-      py::arg("path"), "Open a run's HDF5 output read-only (an h5py.File; schema in README.md).");
 }
 
 }  // namespace
 
-PYBIND11_MODULE(fvpm, m) {
+PYBIND11_MODULE(_core, m) {
   m.doc() = module_doc();
   m.attr("__version__") = FVPM_VERSION;
   bind_errors(m);

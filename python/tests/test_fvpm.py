@@ -179,17 +179,18 @@ def test_registries():
 def test_run_and_open_run(tmp_path):
     out = tmp_path / "tg.h5"
     assert fvpm.run(TG, overrides=TG_SMALL, out=str(out)) == 0
-    with fvpm.open_run(str(out)) as f:
-        assert f.attrs["status"] == "completed"
-        assert f.attrs["case_type"] == "taylor_green"
-        assert f["snapshots/000000/position"].shape == (256, 2)
+    with fvpm.open_run(str(out)) as run:
+        assert run.status == "completed"
+        assert run.case_type == "taylor_green"
+        assert run.snapshot(0)["position"].shape == (256, 2)
+        assert run.file["snapshots/000000/position"].shape == (256, 2)
     assert fvpm.run(TG, overrides=["discretisation.nx=0"], out=str(tmp_path / "bad.h5")) == 2
     assert not (tmp_path / "bad.h5").exists()
     # Continued to twice the end time, in the same file.
     assert fvpm.resume(str(out), end=0.1) == 0
-    with fvpm.open_run(str(out)) as f:
-        assert f.attrs["status"] == "completed" and f.attrs["resumes"] == 1
-        assert abs(f["series/time"][-1] - 0.1) < 1e-12 and len(f["series/time"]) == 3
+    with fvpm.open_run(str(out)) as run:
+        assert run.status == "completed" and run.attrs["resumes"] == 1
+        assert abs(run.series["time"][-1] - 0.1) < 1e-12 and len(run.series["time"]) == 3
     assert fvpm.resume(str(out), end=0.1) == 2  # already there
 
 
