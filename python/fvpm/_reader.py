@@ -50,6 +50,7 @@ class Snapshot(Mapping[str, Array]):
     """
 
     def __init__(self, run: "Run", group: str) -> None:
+        """The snapshot /snapshots/<group> of an open run (use run.snapshot(i))."""
         self._run = run
         self._group = group
         self._h5 = run.file[_SNAPSHOTS][group]
@@ -124,6 +125,7 @@ class Run:
     """
 
     def __init__(self, path: Union[str, "os.PathLike[str]"]) -> None:
+        """Open the run file at `path` read-only (as fvpm.open_run(path))."""
         self.path: str = str(path)
         try:
             self.file: h5py.File = h5py.File(self.path, "r")
@@ -220,10 +222,12 @@ class Run:
         self.file.close()
 
     def __enter__(self) -> "Run":
+        """The run itself (the file is closed at the end of the `with` block)."""
         return self
 
     def __exit__(self, exc_type: Optional[Type[BaseException]], exc: Optional[BaseException],
                  tb: Optional[TracebackType]) -> None:
+        """Close the file."""
         self.close()
 
     def __repr__(self) -> str:
