@@ -52,6 +52,11 @@ __all__ = [
     "snapshot_fields",
 ]
 
+# The classes are used as fvpm.X (tracebacks, repr): name them so.
+for _cls in (ConfigError, RunFileError, Simulation, Run, Snapshot):
+    _cls.__module__ = __name__
+del _cls
+
 # help(fvpm) shows the reader's summary above and the extension's full description (its particle
 # field lines are generated from the schema's field table).
 __doc__ = (__doc__ or "") + "\n" + (_core.__doc__ or "")
