@@ -13,7 +13,7 @@ import re
 from types import TracebackType
 from typing import Any, Dict, Iterator, List, Mapping, Optional, Type, Union
 
-import h5py
+import h5py  # type: ignore[import]  # h5py ships neither stubs nor py.typed
 import numpy as np
 import numpy.typing as npt
 

@@ -144,14 +144,12 @@ def test_package_is_typed_and_self_contained():
 
 
 @pytest.mark.skipif(importlib.util.find_spec("mypy") is None, reason="Debian's mypy (python3-mypy) not installed")
-def test_mypy_accepts_a_user_of_the_package(tmp_path):
-    user = tmp_path / "user.py"
-    user.write_text(textwrap.dedent("""\
-        import numpy as np
+def test_mypy_accepts_the_package_and_a_user_and_rejects_a_wrong_use(tmp_path):
+    (tmp_path / "user.py").write_text(textwrap.dedent("""\
         import fvpm
         sim: fvpm.Simulation = fvpm.Simulation("case.toml", overrides=["discretisation.nx=8"])
         ok, reason = sim.step(0.1)
-        x: np.ndarray = sim.position
+        total: float = float(sim.position.sum())
         with fvpm.open_run("run.h5") as run:
             p = run.snapshot(-1)["pressure"]
             t: float = run.snapshot(0).time
@@ -159,7 +157,12 @@ def test_mypy_accepts_a_user_of_the_package(tmp_path):
             s = run.series["time"]
         status: int = fvpm.run("case.toml", out="x.h5")
         """))
+    # The stubs are used, not Any: a wrong argument type and a misspelt property are errors.
+    (tmp_path / "wrong.py").write_text("import fvpm\nfvpm.Simulation(3)\nfvpm.open_run('r.h5').snapshot(0).tiem\n")
     env = {"MYPYPATH": str(PACKAGE_DIR.parent), "PATH": "/usr/bin:/bin"}
-    r = subprocess.run([sys.executable, "-m", "mypy", "--no-incremental", "--cache-dir=/dev/null",
-                        str(user)], capture_output=True, text=True, env=env)
-    assert r.returncode == 0, r.stdout + r.stderr
+    # One run (about 4 s) under --strict: the user and the wrong use, and the package they import
+    # (followed imports are checked too; h5py, without stubs, is the one ignored import).
+    r = subprocess.run([sys.executable, "-m", "mypy", "--strict", "--no-incremental", "--cache-dir=/dev/null",
+                        "user.py", "wrong.py"], capture_output=True, text=True, env=env, cwd=tmp_path)
+    errors = sorted({line.split(": error")[0] for line in r.stdout.splitlines() if ": error" in line})
+    assert errors == ["wrong.py:2", "wrong.py:3"], r.stdout + r.stderr
