@@ -140,6 +140,9 @@ def frames(run, field, title):
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal", adjustable="box")
+    ax.apply_aspect()  # the colour bar as tall as the (equal-aspect) plot
+    pos = ax.get_position()
+    cax.set_position([pos.x1 + 0.03, pos.y0, 0.03, pos.height])
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     norm = Normalize(vmin, vmax)
@@ -147,7 +150,9 @@ def frames(run, field, title):
                               offset_transform=ax.transData, cmap=cmap, norm=norm, linewidths=0)
     ax.add_collection(discs)
     cb = fig.colorbar(discs, cax=cax)
-    cb.set_label(f"{label}   (fixed range: {PERCENTILES[0]:g}-{PERCENTILES[1]:g} percentile over the run)")
+    cb.set_label(label)
+    fig.text(0.02, 0.02, f"colour range fixed over the run: the {PERCENTILES[0]:g}-{PERCENTILES[1]:g} percentile "
+             f"of {field} over every snapshot; discs of the particles' areas", fontsize=8, color="0.3")
     walls = LineCollection([], colors="black", linewidths=1.5, zorder=3)
     ax.add_collection(walls)
     box = domain_box(run.attrs)
