@@ -120,7 +120,8 @@ class Run:
     run.case_text (the resolved TOML), run.case_type, run.correction_type, run.schema_version,
     run.time_scale, len(run) and run.snapshot_count (snapshots in the file), run.times (their
     solver times), run.snapshot(i) (negative i from the end), iter(run) (every snapshot) and
-    run.series (the /series/ datasets as NumPy arrays, read when the file is opened).
+    run.series (the /series/ datasets as NumPy arrays, read when the file is opened); run[path]
+    and `path in run` reach the HDF5 objects as on the h5py.File.
     Raises fvpm.RunFileError naming the file if it is missing, not HDF5 or not an fvpm run file.
     """
 
@@ -203,6 +204,15 @@ class Run:
         if not -n <= i < n:
             raise IndexError(f"{self.path}: snapshot {i} out of range ({n} snapshots)")
         return Snapshot(self, self._groups[i])
+
+    def __getitem__(self, path: str) -> Any:
+        """The h5py object at an HDF5 path, as run.file[path] (e.g. run["series/time"]): code written
+        for the bare h5py.File that open_run returned before keeps working."""
+        return self.file[path]
+
+    def __contains__(self, path: object) -> bool:
+        """True if the HDF5 path exists in the file, as `path in run.file`."""
+        return path in self.file
 
     def __len__(self) -> int:
         """The number of snapshots."""

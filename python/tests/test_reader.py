@@ -151,3 +151,12 @@ def test_unreadable_files_raise_run_file_error_naming_them(tmp_path):
         f["x"] = [1.0]
     with pytest.raises(fvpm.RunFileError, match="not an fvpm run file"):
         fvpm.open_run(tmp_path / "foreign.h5")
+
+
+def test_code_written_for_the_bare_h5py_file_keeps_working(cavity_run):
+    # open_run returned an h5py.File before: root attributes, paths and `in` behave as there.
+    with fvpm.open_run(str(cavity_run)) as f, h5py.File(cavity_run, "r") as h:
+        assert f.attrs["status"] == "completed" and f.attrs["case_type"] == "lid_driven_cavity"
+        assert np.array_equal(f["series/time"][()], h["series/time"][()])
+        assert f["snapshots/000000/position"].shape == h["snapshots/000000/position"].shape
+        assert "series" in f and "no_such_group" not in f
