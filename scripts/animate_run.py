@@ -26,14 +26,7 @@ import subprocess
 import sys
 import tempfile
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
-from matplotlib.colors import Normalize  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 try:
@@ -132,6 +125,15 @@ def scan(run, field):
 
 def frames(run, field, title):
     """Yields every snapshot's frame as an (H, W, 4) uint8 RGBA array."""
+    # matplotlib (the slowest import) only once the input has been checked: bad input fails fast.
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.collections import EllipseCollection, LineCollection
+    from matplotlib.colors import Normalize
+    from matplotlib.patches import Rectangle
+
     (vmin, vmax), (lo, hi) = scan(run, field)
     label, cmap = FIELDS[field][1], FIELDS[field][2]
     fig = plt.figure(figsize=(FRAME_PIXELS[0] / DPI, FRAME_PIXELS[1] / DPI), dpi=DPI)
