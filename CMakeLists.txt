@@ -33,19 +33,8 @@ if(NOT FVPM_GIT_DESCRIBE)
   set(FVPM_GIT_DESCRIBE "unknown")
 endif()
 
-# The data folder (solver/data_dir.hpp): share/fvpm beside the executable in the build tree (links
-# into the source tree, so edits need no reconfigure), ../share/fvpm from bin/ when installed.
-set(FVPM_DATA_FILES reference=verification/reference tolerances.toml=verification/tolerances.toml
-    study_figures.py=scripts/study_figures.py)
-file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/share/fvpm)
-foreach(entry ${FVPM_DATA_FILES})
-  string(REPLACE "=" ";" pair ${entry})
-  list(GET pair 0 name)
-  list(GET pair 1 source)
-  file(CREATE_LINK ${CMAKE_SOURCE_DIR}/${source} ${CMAKE_BINARY_DIR}/share/fvpm/${name} SYMBOLIC)
-endforeach()
-install(DIRECTORY verification/reference/ DESTINATION share/fvpm/reference)
-install(FILES verification/tolerances.toml scripts/study_figures.py DESTINATION share/fvpm)
+# The data folder share/fvpm-lab (solver/data_dir.hpp): cases, studies, reference data, scripts.
+include(cmake/data_folder.cmake)
 
 add_subdirectory(solver)
 add_subdirectory(methods)
@@ -68,7 +57,7 @@ set(FVPM_TIMEOUT_python 900)
 set(FVPM_TIMEOUT_long 21600)
 # Tests get every path from this environment (nothing is compiled in): the data folder of the build
 # tree, the source tree (case files, studies, baselines) and the executable.
-set(FVPM_TEST_ENVIRONMENT "OMP_NUM_THREADS=1" "FVPM_DATA_DIR=${CMAKE_BINARY_DIR}/share/fvpm"
+set(FVPM_TEST_ENVIRONMENT "OMP_NUM_THREADS=1" "FVPM_DATA_DIR=${FVPM_DATA_BUILD_DIR}"
     "FVPM_SOURCE_DIR=${CMAKE_SOURCE_DIR}" "FVPM_BINARY=$<TARGET_FILE:fvpm>")
 
 if(FVPM_BUILD_TESTS)
@@ -80,3 +69,6 @@ option(FVPM_BUILD_PYTHON "Build the fvpm Python module (pybind11)" ON)
 if(FVPM_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
+
+# `cpack -G DEB` in the build tree: fvpm-lab_<version>_amd64.deb (README.md, "Install").
+include(cmake/packaging.cmake)

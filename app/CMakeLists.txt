@@ -6,7 +6,7 @@ target_link_libraries(fvpm_app PUBLIC fvpm_cases fvpm_methods fvpm_verification 
 add_library(fvpm_study study_spec.cpp study_runner.cpp study_results.cpp study_report.cpp study_json.cpp study.cpp)
 target_link_libraries(fvpm_study PUBLIC fvpm_app PRIVATE fvpm_warnings hdf5::hdf5 fmt::fmt nlohmann_json::nlohmann_json)
 
-add_executable(fvpm main.cpp)
+add_executable(fvpm main.cpp case_files.cpp)
 target_link_libraries(fvpm PRIVATE fvpm_app fvpm_study fvpm_warnings CLI11::CLI11)
 set_target_properties(fvpm PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 install(TARGETS fvpm RUNTIME DESTINATION bin)

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "app/case_files.hpp"
 #include "app/run.hpp"
 #include "app/simulation.hpp"
 #include "app/study.hpp"
@@ -30,7 +31,7 @@ const char* const kUsage = R"(Usage:
   fvpm run CASE.toml [--set section.key=value ...] [--out FILE.h5] [--quiet]
   fvpm resume RUN.h5 [--set time.end=VALUE] [--quiet]
   fvpm study STUDY.toml [--out DIR] [--jobs N] [--no-figures] [--dry-run] [--reuse]
-  fvpm cases | methods
+  fvpm cases [--files] | methods
   fvpm bench [--sizes 50,100,200] [--steps N] [--correction TYPE]
   fvpm COMMAND --help
 )";
@@ -44,6 +45,7 @@ struct Request {
   std::vector<int> bench_sizes{50, 100, 200};
   int bench_steps = 10;
   std::string bench_correction = "none";
+  bool case_files = false;  // fvpm cases --files
 };
 
 int usage_error(const std::string& msg, const std::string& command = "") {
@@ -155,6 +157,7 @@ int dispatch(const CLI::App& app, const std::string& overview, Request& r) {
     return 0;
   }
   if (app.got_subcommand("cases")) {
+    if (r.case_files) return fvpm::case_files_command();
     for (const auto& c : fvpm::cases().all()) std::printf("%-28s %s\n", c.name.c_str(), c.summary.c_str());
     return 0;
   }
@@ -190,7 +193,9 @@ int main(int argc, char** argv) {
   add_run(app, r);
   add_resume(app, r);
   add_study(app, r);
-  subcommand(app, "cases", "List the case types (case.type).");
+  subcommand(app, "cases", "List the case types (case.type).",
+             "--files: print the folder of the shipped case files, then each file (copy one to edit it).")
+      ->add_flag("--files", r.case_files, "the shipped case files instead of the case types");
   subcommand(app, "methods", "List the transport velocity corrections (correction.type).");
   add_bench(app, r);
   const std::string overview = app.help();  // before parsing: help() then describes the chosen command

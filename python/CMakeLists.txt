@@ -20,3 +20,25 @@ if(FVPM_BUILD_TESTS)
     LABELS python TIMEOUT ${FVPM_TIMEOUT_python}
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;${FVPM_TEST_ENVIRONMENT}")
 endif()
+
+# Install: the extension where /usr/bin/python3 finds it for the install prefix (FVPM_PYTHON_INSTALL_DIR,
+# relative to the prefix). Empty (the default): chosen when installing, since `cmake --install --prefix P`
+# and CPack (prefix /usr, cmake/packaging.cmake) set the prefix after configuration: Debian's
+# lib/python3/dist-packages for the prefix /usr, lib/python3.X/dist-packages for any other (on
+# sys.path for /usr/local, PYTHONPATH otherwise). The extension finds PREFIX/share/fvpm-lab from
+# there (solver/data_dir.hpp). (Integrator: when the module becomes the package fvpm/ with
+# _core*.so, install the package folder to the same destination.)
+set(FVPM_PYTHON_INSTALL_DIR "" CACHE STRING
+    "Python module install folder relative to the prefix (empty: lib/python3/dist-packages for /usr, else lib/python3.X/dist-packages)")
+if(FVPM_PYTHON_INSTALL_DIR)
+  install(TARGETS fvpm_python LIBRARY DESTINATION ${FVPM_PYTHON_INSTALL_DIR})
+else()
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import sys; print(f'{sys.version_info[0]}.{sys.version_info[1]}')"
+                  OUTPUT_VARIABLE fvpm_python_version OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+  install(CODE "if(CMAKE_INSTALL_PREFIX STREQUAL \"/usr\")
+    set(fvpm_python_dir lib/python3/dist-packages)
+  else()
+    set(fvpm_python_dir lib/python${fvpm_python_version}/dist-packages)
+  endif()")
+  install(TARGETS fvpm_python LIBRARY DESTINATION "\${fvpm_python_dir}")
+endif()

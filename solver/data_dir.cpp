@@ -15,7 +15,10 @@ namespace fvpm {
 namespace {
 
 constexpr const char* kDataEnv = "FVPM_DATA_DIR";
-constexpr const char* kDataSubdir = "share/fvpm";
+constexpr const char* kDataSubdir = "share/fvpm-lab";
+// Parent folders searched above a binary's own: 4 reach PREFIX from the deepest installed binary,
+// PREFIX/lib/python3/dist-packages/fvpm/_core*.so (and build/ from build/python/fvpm/).
+constexpr int kParentLevels = 4;
 
 // Folders of the binaries to search from: the object holding this function (dladdr: the Python
 // module when loaded by Python) and the running executable.
@@ -42,12 +45,16 @@ std::string data_dir() {
   }
   std::string tried;
   for (const fs::path& dir : binary_dirs()) {
-    for (const fs::path& candidate : {dir / kDataSubdir, dir.parent_path() / kDataSubdir}) {
+    fs::path base = dir;
+    for (int level = 0; level <= kParentLevels; ++level) {
+      const fs::path candidate = base / kDataSubdir;
       if (fs::is_directory(candidate)) return candidate.string();
       tried += "\n  " + candidate.string();
+      if (!base.has_relative_path()) break;  // reached /
+      base = base.parent_path();
     }
   }
-  throw std::runtime_error(std::string("fvpm data folder (reference/, tolerances.toml, study_figures.py) not found; "
+  throw std::runtime_error(std::string("fvpm data folder share/fvpm-lab (cases/, reference/, tolerances.toml, ...) not found; "
                                        "tried:") +
                            tried + "\n  set $" + kDataEnv + " to it (README.md, \"Data files\")");
 }

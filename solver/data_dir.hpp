@@ -1,12 +1,13 @@
-// Where the project's data is found at run time: the reference tables (reference/), the tolerance
-// bands (tolerances.toml) and the study figure script (study_figures.py). No source or build path is
-// compiled in; the folder is, in this order,
+// Where the project's data is found at run time: the shipped case files (cases/), the studies
+// (verification/studies/), the reference tables (reference/), the tolerance bands (tolerances.toml)
+// and the user scripts (scripts/, study_figures.py). No source or build path is compiled in; the
+// folder is, in this order,
 //   1. $FVPM_DATA_DIR, if set (it must then exist);
-//   2. share/fvpm beside the binary that holds this code (the build tree: build/fvpm, and
-//      build/share/fvpm made by CMake from links into the source tree);
-//   3. ../share/fvpm from that binary (an installed bin/fvpm and share/fvpm/, or build/python/ for
-//      the Python module).
-// The binary is the executable or the shared object (the Python module) this code is linked into.
+//   2. the first share/fvpm-lab found beside the binary that holds this code or in one of its 4
+//      parent folders, nearest first: build/share/fvpm-lab for build/fvpm and the Python module in
+//      build/python/ (CMake makes it from links into the source tree), PREFIX/share/fvpm-lab for an
+//      installed PREFIX/bin/fvpm and PREFIX/lib/python3/dist-packages/fvpm/_core*.so.
+// The binary is the shared object this code is linked into (the Python module) and the executable.
 #pragma once
 
 #include <string>

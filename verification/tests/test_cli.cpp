@@ -4,12 +4,15 @@
 #include <hdf5.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <vector>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 
 #include "test_paths.hpp"
@@ -315,7 +318,7 @@ TEST_F(Cli, ResumedRunIsBitIdenticalToAnUninterruptedOne) {
 
 TEST_F(Cli, DataFolderIsFoundBesideTheExecutableAndAMissingOneIsNamed) {
   // The cavity reads the Ghia tables at its first output. Without $FVPM_DATA_DIR the executable finds
-  // build/share/fvpm beside itself; a $FVPM_DATA_DIR that does not exist stops the run, naming it.
+  // build/share/fvpm-lab beside itself; a $FVPM_DATA_DIR that does not exist stops the run, naming it.
   const std::string cavity = fvpm::testing::source_dir() + "/cases/lid_driven_cavity.toml";
   const std::string args = "run " + cavity + " --set discretisation.nx=16 --set time.end=0.01 --quiet --out ";
   const auto found = run(args + (dir / "found.h5").string(), "env -u FVPM_DATA_DIR");
@@ -324,6 +327,35 @@ TEST_F(Cli, DataFolderIsFoundBesideTheExecutableAndAMissingOneIsNamed) {
   const auto r = run(args + (dir / "missing.h5").string(), "env FVPM_DATA_DIR=" + missing);
   EXPECT_NE(r.status, 0) << r.output;
   EXPECT_NE(r.output.find(missing), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, CasesFilesListsTheShippedCaseFilesOfTheDataFolder) {
+  // ctest's $FVPM_DATA_DIR is build/share/fvpm-lab, whose cases/ links every cases/*.toml of the
+  // source tree: the first line is that folder, then one path a line, the same names, sorted.
+  const auto r = run("cases --files");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::vector<std::string> lines;
+  std::string line;
+  for (std::istringstream in(r.output); std::getline(in, line);) lines.push_back(line);
+  ASSERT_FALSE(lines.empty());
+  const fs::path listed_dir = lines[0];
+  EXPECT_EQ(listed_dir, fs::path(std::getenv("FVPM_DATA_DIR")) / "cases");
+  std::vector<std::string> expected, listed;
+  for (const auto& e : fs::directory_iterator(fvpm::testing::source_dir() + "/cases"))
+    if (e.path().extension() == ".toml") expected.push_back(e.path().filename().string());
+  std::sort(expected.begin(), expected.end());
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const fs::path p = lines[i];
+    EXPECT_EQ(p.parent_path(), listed_dir) << p;
+    EXPECT_TRUE(fs::is_regular_file(p)) << p;
+    listed.push_back(p.filename().string());
+  }
+  EXPECT_GE(expected.size(), 8u);  // the cases shipped today
+  EXPECT_EQ(listed, expected);
+  // A data folder without cases/ is a runtime error naming the folder.
+  const auto missing = run("cases --files", "env FVPM_DATA_DIR=" + dir.string());
+  EXPECT_EQ(missing.status, 1) << missing.output;
+  EXPECT_NE(missing.output.find((dir / "cases").string()), std::string::npos) << missing.output;
 }
 
 TEST_F(Cli, KilledRunResumesFromItsLastSnapshot) {
