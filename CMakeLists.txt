@@ -54,6 +54,7 @@ set(FVPM_TIMEOUT_unit 300)
 set(FVPM_TIMEOUT_regression 300)
 set(FVPM_TIMEOUT_verification 1500)
 set(FVPM_TIMEOUT_python 900)
+set(FVPM_TIMEOUT_install 600)
 set(FVPM_TIMEOUT_long 21600)
 # Tests get every path from this environment (nothing is compiled in): the data folder of the build
 # tree, the source tree (case files, studies, baselines) and the executable.

@@ -36,4 +36,7 @@ set(CPACK_DEBIAN_PACKAGE_DEPENDS "${fvpm_python3}, python3-numpy, python3-h5py")
 # study_figures.py and plot_dam_break.py draw with matplotlib; `fvpm study` notes a failed figure
 # script in its report and still checks and reports, so a recommendation, not a dependency.
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-matplotlib")
+# cpack packages what is built (build first: `cmake --build build`), like `cmake --install`: without
+# this, its `preinstall` step builds every target, test suites included (minutes on 2 cores).
+set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY ON)
 include(CPack)

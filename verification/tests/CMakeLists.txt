@@ -51,6 +51,14 @@ foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_me
     ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
 endforeach()
 
+# The install: cmake --install into a moved temporary prefix, run from there with the source and build
+# trees hidden, strings, cpack -G DEB (verification/tests/test_install.sh; README.md, "Install").
+add_test(NAME install_tree
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
+                 ${CMAKE_COMMAND} ${CMAKE_CPACK_COMMAND} $<TARGET_EXISTS:fvpm_python>)
+set_tests_properties(install_tree PROPERTIES LABELS install TIMEOUT ${FVPM_TIMEOUT_install}
+  ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
+
 fvpm_test(test_geometry unit test_geometry.cpp)
 fvpm_test(test_segment_grid unit test_segment_grid.cpp)
 fvpm_test(test_neighbour_search unit test_neighbour_search.cpp)
