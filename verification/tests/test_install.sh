@@ -7,8 +7,9 @@
 #    where a private mount namespace is available (unshare -m: root, or -rm: user namespaces), the
 #    source and build trees hidden under empty tmpfs mounts (as if the build tree were deleted and the
 #    source tree moved): `fvpm cases --files`, a short run of a shipped case that reads the reference
-#    tables, `fvpm study --dry-run` of every shipped study, `import fvpm` with /usr/bin/python3, and the
-#    executable copied away from its data folder must fail naming the folders it tried;
+#    tables, `fvpm study --dry-run` of every shipped study, a reduced study run for real, `import fvpm`
+#    with /usr/bin/python3, and the executable copied away from its data folder must fail naming the
+#    folders it tried;
 # 3. `strings` of the installed executable and Python module name neither the source nor the build tree;
 # 4. `cpack -G DEB` into a temporary folder: the .deb's name, fields (Depends) and contents, and its
 #    extracted tree runs like an install.
@@ -65,6 +66,16 @@ EOF
   done
   ((studies >= 10)) || fail "only $studies shipped studies in $data/verification/studies"
   echo "ok: fvpm study --dry-run passes for the $studies shipped studies"
+
+  # A reduced study run for real (2 Taylor-Green runs, ~5 s): tolerances.toml and the installed
+  # study_figures.py; exit 0 = every check passed.
+  "$fvpm" study "$data/verification/studies/taylor_green_methods_reduced.toml" --out study --jobs 1 >study.log 2>&1 ||
+    fail "fvpm study taylor_green_methods_reduced exited with $?: $(tail -5 study.log)"
+  grep -q "$data/study_figures.py" study.log || fail "the study did not run the installed study_figures.py"
+  [[ -s study/report.md && -s study/metrics.json ]] || fail "the study wrote no report.md / metrics.json"
+  figures=(study/figures/*.png)
+  [[ -s "${figures[0]}" ]] || fail "the study made no figure: $(cat study/figures.log)"
+  echo "ok: the shipped study taylor_green_methods_reduced runs from the install ($(tail -n1 study.log))"
 
   # The Python module where the installed tree puts it, with Debian's interpreter.
   ((with_python)) || exit 0
