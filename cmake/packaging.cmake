@@ -17,12 +17,15 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # fvpm-lab_<version>_<arch>.deb
 set(CPACK_DEBIAN_PACKAGE_MAINTAINER "fvpm-lab developers <fvpm-lab@localhost>")
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 # Shared libraries (HDF5, GSL, libgomp, fmt, libstdc++ ...) by dpkg-shlibdeps when it is there
-# (Debian package dpkg-dev); the interpreter and modules the Python module and scripts import.
+# (Debian packages dpkg-dev and file, which CPack uses to find the ELF files); the interpreter and
+# modules the Python module and scripts import.
 find_program(FVPM_DPKG_SHLIBDEPS dpkg-shlibdeps)
-if(FVPM_DPKG_SHLIBDEPS)
+find_program(FVPM_FILE_COMMAND file)
+if(FVPM_DPKG_SHLIBDEPS AND FVPM_FILE_COMMAND)
   set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 else()
-  message(WARNING "dpkg-shlibdeps not found (Debian package dpkg-dev): the .deb will not list its shared libraries")
+  message(WARNING "dpkg-shlibdeps or file not found (Debian packages dpkg-dev, file): "
+                  "the .deb will not list its shared libraries")
 endif()
 set(fvpm_python3 "python3")
 if(FVPM_BUILD_PYTHON)

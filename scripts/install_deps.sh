@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Install the Debian packages fvpm-lab needs (Debian 12). Idempotent; needs root or sudo.
 set -euo pipefail
-pkgs=(build-essential cmake pkg-config
+pkgs=(build-essential cmake pkg-config dpkg-dev file
       libeigen3-dev libgsl-dev libhdf5-dev hdf5-tools
       libgtest-dev libgmock-dev googletest
       libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev

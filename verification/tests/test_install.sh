@@ -150,7 +150,11 @@ version=$(dpkg-deb -f "$deb" Version)
 depends=$(dpkg-deb -f "$deb" Depends)
 required=(python3 python3-numpy python3-h5py)
 # dpkg-shlibdeps adds the shared libraries: HDF5, OpenMP, the C library.
-if command -v dpkg-shlibdeps >/dev/null; then required+=(libc6 libgomp1 'libhdf5-[0-9a-z-]*'); fi
+if command -v dpkg-shlibdeps >/dev/null && command -v file >/dev/null; then
+  required+=(libc6 libgomp1 "libhdf5-[0-9a-z-]*")
+else
+  echo "note: no dpkg-shlibdeps or file here: the package lists no shared libraries"
+fi
 for p in "${required[@]}"; do
   grep -Eq "(^|, )$p( \(|,|$)" <<<"$depends" || fail "Depends lacks $p: $depends"
 done
