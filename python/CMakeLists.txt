@@ -26,8 +26,11 @@ endif()
 # and CPack (prefix /usr, cmake/packaging.cmake) set the prefix after configuration: Debian's
 # lib/python3/dist-packages for the prefix /usr, lib/python3.X/dist-packages for any other (on
 # sys.path for /usr/local, PYTHONPATH otherwise). The extension finds PREFIX/share/fvpm-lab from
-# there (solver/data_dir.hpp). (Integrator: when the module becomes the package fvpm/ with
-# _core*.so, install the package folder to the same destination.)
+# there (solver/data_dir.hpp). Integrator: for the package fvpm/ (_core*.so + Python files), put the
+# extension in "\${fvpm_python_dir}/fvpm" and add
+#   list(TRANSFORM FVPM_PYTHON_PACKAGE_FILES PREPEND fvpm/ OUTPUT_VARIABLE fvpm_package_files)
+#   install(FILES ${fvpm_package_files} DESTINATION "\${fvpm_python_dir}/fvpm")
+# (and the same two with ${FVPM_PYTHON_INSTALL_DIR}/fvpm in the branch above).
 set(FVPM_PYTHON_INSTALL_DIR "" CACHE STRING
     "Python module install folder relative to the prefix (empty: lib/python3/dist-packages for /usr, else lib/python3.X/dist-packages)")
 if(FVPM_PYTHON_INSTALL_DIR)
@@ -35,7 +38,8 @@ if(FVPM_PYTHON_INSTALL_DIR)
 else()
   execute_process(COMMAND ${Python_EXECUTABLE} -c "import sys; print(f'{sys.version_info[0]}.{sys.version_info[1]}')"
                   OUTPUT_VARIABLE fvpm_python_version OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
-  install(CODE "if(CMAKE_INSTALL_PREFIX STREQUAL \"/usr\")
+  install(CODE "cmake_path(NORMAL_PATH CMAKE_INSTALL_PREFIX OUTPUT_VARIABLE fvpm_prefix)
+  if(fvpm_prefix MATCHES \"^/usr/?$\")
     set(fvpm_python_dir lib/python3/dist-packages)
   else()
     set(fvpm_python_dir lib/python${fvpm_python_version}/dist-packages)
