@@ -23,9 +23,6 @@ file(MAKE_DIRECTORY ${FVPM_PYTHON_PACKAGE_DIR})
 foreach(f IN LISTS FVPM_PYTHON_PACKAGE_FILES)
   file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/fvpm/${f} ${FVPM_PYTHON_PACKAGE_DIR}/${f} SYMBOLIC)
 endforeach()
-# The data folder is looked up beside the extension's folder's parent (solver/data_dir.cpp):
-# build/python/share -> build/share keeps `import fvpm` finding build/share/fvpm.
-file(CREATE_LINK ../share ${CMAKE_BINARY_DIR}/python/share SYMBOLIC)
 # The single-file module of earlier builds would be shadowed by the package; remove it.
 file(GLOB _fvpm_old_module ${CMAKE_BINARY_DIR}/python/fvpm.cpython-*.so)
 if(_fvpm_old_module)
@@ -38,4 +35,30 @@ if(FVPM_BUILD_TESTS)
   set_tests_properties(python_module PROPERTIES
     LABELS python TIMEOUT ${FVPM_TIMEOUT_python}
     ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;${FVPM_TEST_ENVIRONMENT}")
+endif()
+
+# Install: the package fvpm/ (the extension _core*.so and the Python files of python/fvpm/, copied from
+# the source tree, not the build tree's links) where /usr/bin/python3 finds it for the install prefix
+# (FVPM_PYTHON_INSTALL_DIR, relative to the prefix). Empty (the default): chosen when installing, since
+# `cmake --install --prefix P` and CPack (prefix /usr, cmake/packaging.cmake) set the prefix after
+# configuration: Debian's lib/python3/dist-packages for the prefix /usr, lib/python3.X/dist-packages for
+# any other (on sys.path for /usr/local, PYTHONPATH otherwise). The extension finds PREFIX/share/fvpm-lab
+# from there (solver/data_dir.hpp, 4 folders up).
+list(TRANSFORM FVPM_PYTHON_PACKAGE_FILES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/fvpm/ OUTPUT_VARIABLE fvpm_package_files)
+set(FVPM_PYTHON_INSTALL_DIR "" CACHE STRING
+    "Python module install folder relative to the prefix (empty: lib/python3/dist-packages for /usr, else lib/python3.X/dist-packages)")
+if(FVPM_PYTHON_INSTALL_DIR)
+  install(TARGETS fvpm_python LIBRARY DESTINATION ${FVPM_PYTHON_INSTALL_DIR}/fvpm)
+  install(FILES ${fvpm_package_files} DESTINATION ${FVPM_PYTHON_INSTALL_DIR}/fvpm)
+else()
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import sys; print(f'{sys.version_info[0]}.{sys.version_info[1]}')"
+                  OUTPUT_VARIABLE fvpm_python_version OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
+  install(CODE "cmake_path(NORMAL_PATH CMAKE_INSTALL_PREFIX OUTPUT_VARIABLE fvpm_prefix)
+  if(fvpm_prefix MATCHES \"^/usr/?$\")
+    set(fvpm_python_dir lib/python3/dist-packages)
+  else()
+    set(fvpm_python_dir lib/python${fvpm_python_version}/dist-packages)
+  endif()")
+  install(TARGETS fvpm_python LIBRARY DESTINATION "\${fvpm_python_dir}/fvpm")
+  install(FILES ${fvpm_package_files} DESTINATION "\${fvpm_python_dir}/fvpm")
 endif()
