@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "app/export_command.hpp"
 #include "app/run.hpp"
 #include "app/simulation.hpp"
 #include "app/study.hpp"
@@ -29,6 +30,7 @@ const char* const kExitStatus =
 const char* const kUsage = R"(Usage:
   fvpm run CASE.toml [--set section.key=value ...] [--out FILE.h5] [--quiet]
   fvpm resume RUN.h5 [--set time.end=VALUE] [--quiet]
+  fvpm export RUN.h5 [--out FILE.xdmf] [--quiet]
   fvpm study STUDY.toml [--out DIR] [--jobs N] [--no-figures] [--dry-run] [--reuse]
   fvpm cases | methods
   fvpm bench [--sizes 50,100,200] [--steps N] [--correction TYPE]
@@ -40,6 +42,7 @@ struct Request {
   fvpm::RunCommand run;
   fvpm::ResumeCommand resume;
   fvpm::StudyCommand study;
+  fvpm::ExportCommand export_xdmf;
   std::vector<std::string> files;  // positional arguments of run, resume or study
   std::vector<int> bench_sizes{50, 100, 200};
   int bench_steps = 10;
@@ -83,6 +86,16 @@ void add_resume(CLI::App& app, Request& r) {
   c->add_option("RUN", r.files, "the run file")->type_name("RUN.h5");
   add_overrides(*c, r.resume.overrides, "a later end time: time.end=VALUE");
   c->add_flag("--quiet", r.resume.quiet, "no progress lines");
+}
+
+void add_export(CLI::App& app, Request& r) {
+  CLI::App* c = subcommand(app, "export", "Write the XDMF file that opens a run in ParaView.",
+                           "Every run writes RUN.xdmf beside RUN.h5; this writes it for an existing file (e.g.\n"
+                           "one of an older schema: particles only, no walls). It refers to RUN.h5 by a relative\n"
+                           "path, so keep the two files together.");
+  c->add_option("RUN", r.files, "the run file")->type_name("RUN.h5");
+  c->add_option("--out", r.export_xdmf.out, "output file (default: RUN.xdmf beside RUN.h5)")->type_name("FILE.xdmf");
+  c->add_flag("--quiet", r.export_xdmf.quiet, "no message");
 }
 
 void add_study(CLI::App& app, Request& r) {
@@ -170,6 +183,11 @@ int dispatch(const CLI::App& app, const std::string& overview, Request& r) {
     if (!one_file(r.files, "resume", "resume needs a run file (.h5)", "run file", r.resume.file, status)) return status;
     return fvpm::resume_command(r.resume);
   }
+  if (app.got_subcommand("export")) {
+    if (!one_file(r.files, "export", "export needs a run file (.h5)", "run file", r.export_xdmf.file, status))
+      return status;
+    return fvpm::export_command(r.export_xdmf);
+  }
   if (app.got_subcommand("study")) {
     if (!one_file(r.files, "study", "study needs a study file", "study file", r.study.file, status)) return status;
     return fvpm::study_command(r.study);
@@ -189,6 +207,7 @@ int main(int argc, char** argv) {
   subcommand(app, "help", "Show this help.");
   add_run(app, r);
   add_resume(app, r);
+  add_export(app, r);
   add_study(app, r);
   subcommand(app, "cases", "List the case types (case.type).");
   subcommand(app, "methods", "List the transport velocity corrections (correction.type).");

@@ -20,6 +20,8 @@
 #include "app/simulation.hpp"
 #include "solver/hdf5_writer.hpp"
 #include "solver/run_file_schema.hpp"
+#include "solver/wall_lines.hpp"
+#include "solver/xdmf_writer.hpp"
 #include "verification/profiles.hpp"
 
 namespace fvpm {
@@ -45,6 +47,7 @@ void write_snapshot(RunWriter& w, int index, Simulation& sim, double bound) {
                     {"dt", s.last_dt()},
                     {"correction_speed_bound", bound},
                     {"series_rows", double(w.series_length())}});
+  w.write_walls(index, wall_lines(s.walls_at(s.time())));  // the walls at the snapshot's time (schema 4)
 }
 
 // /profiles/NNNNNN/<line>/coordinate and /value: the case's probe lines (e.g. cavity centre lines),
@@ -112,8 +115,8 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 // between outputs appends to /series/ only. Prints the progress line after each step.
 class RunFileOutput final : public RunHooks {
  public:
-  RunFileOutput(Simulation& sim, RunWriter& writer, bool quiet, double wall_before)
-      : sim_(sim), writer_(writer), quiet_(quiet), tty_(isatty(fileno(stderr)) != 0), wall_before_(wall_before),
+  RunFileOutput(Simulation& sim, RunWriter& writer, XdmfWriter& xdmf, bool quiet, double wall_before)
+      : sim_(sim), writer_(writer), xdmf_(xdmf), quiet_(quiet), tty_(isatty(fileno(stderr)) != 0), wall_before_(wall_before),
         t_start_(sim.solver->time()), steps_start_(sim.solver->steps()) {}
 
   void output(const OutputEvent& e) override {
@@ -125,6 +128,7 @@ class RunFileOutput final : public RunHooks {
     // The wall time so far: a killed run resumed later adds to it (the work after the last
     // output, which the resumed run repeats, is not counted).
     writer_.set_root_attribute("wall_time", wall_time());
+    xdmf_.update();  // RUN.xdmf beside RUN.h5 describes every snapshot written so far
   }
   void series_row() override { writer_.append_series(output_series(sim_)); }
   bool after_step() override {
@@ -156,6 +160,7 @@ class RunFileOutput final : public RunHooks {
 
   Simulation& sim_;
   RunWriter& writer_;
+  XdmfWriter& xdmf_;
   ThreadGovernor threads_;
   bool quiet_, tty_;
   double wall_before_, t_start_;
@@ -214,14 +219,20 @@ void print_summary(Simulation& sim, double segment, long steps_start, double wal
 // already in the file (0 for a new run). wall_before: wall time of the earlier parts (fvpm resume).
 int advance(Simulation& sim, RunWriter& writer, int outputs_written, const std::string& out, bool quiet,
             double wall_before) {
-  RunFileOutput hooks(sim, writer, quiet, wall_before);
+  XdmfWriter xdmf(out);
+  RunFileOutput hooks(sim, writer, xdmf, quiet, wall_before);
   RunDriver driver(*sim.solver, sim.settings, outputs_written);
   const DriverResult result = driver.run(hooks);
   hooks.clear_progress();
   const double segment = hooks.segment_seconds();
   record_run_end(writer, sim, wall_before + segment, quiet);
-  if (!result.health.ok) return report_breakdown(writer, sim, result.health, driver.outputs_written(), out);
+  if (!result.health.ok) {
+    const int status = report_breakdown(writer, sim, result.health, driver.outputs_written(), out);
+    xdmf.update();
+    return status;
+  }
   writer.set_root_attribute("status", "completed");
+  xdmf.update();
   if (!quiet) print_summary(sim, segment, hooks.steps_start(), wall_before + segment, out);
   return kExitOk;
 }
@@ -255,6 +266,7 @@ RunWriter create_run_file(const std::string& out, const Simulation& sim, const s
   writer.set_root_attribute("reference_length", sim.flow_case->reference_length());
   writer.set_root_attribute("density", s.eos().rho0);
   writer.set_root_attribute("gravity", sim.flow_case->body_force(0.0).norm());
+  writer.set_root_attribute("support_radius", 2.0 * s.smoothing_length());  // R = 2h (top-hat radius)
   mark_writer(writer);
   return writer;
 }
@@ -460,6 +472,7 @@ int continue_run(const std::string& file, const RunFile& rf, Simulation& sim, co
   writer.set_root_attribute("case_file", sim.config.resolved_text());
   writer.set_root_attribute("resumes", rf.number_or("resumes", 0) + 1);
   writer.set_root_attribute("resumed_from_time", s.time() / ts);
+  writer.set_root_attribute("support_radius", 2.0 * s.smoothing_length());  // absent from files before schema 4
   mark_writer(writer);
   if (!quiet) {
     std::fprintf(stderr, "fvpm: resuming %s from output %d at t = %.6g (step %ld) to t = %.6g\n", file.c_str(),

@@ -12,6 +12,8 @@ add_library(fvpm_solver
   run_file_schema.cpp
   options.cpp
   data_dir.cpp
+  wall_lines.cpp
+  xdmf_writer.cpp
 )
 target_include_directories(fvpm_solver PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(fvpm_solver

@@ -311,6 +311,38 @@ void Hdf5File::write(const std::string& dataset, const std::int64_t* data, std::
   write_data(dataset, H5T_STD_I64LE, H5T_NATIVE_INT64, data, 1, dims);
 }
 
+void Hdf5File::write(const std::string& dataset, const std::int64_t* data, std::size_t rows, std::size_t cols) {
+  const hsize_t dims[2] = {static_cast<hsize_t>(rows), static_cast<hsize_t>(cols)};
+  write_data(dataset, H5T_STD_I64LE, H5T_NATIVE_INT64, data, 2, dims);
+}
+
+void Hdf5File::write(const std::string& dataset, const std::int32_t* data, std::size_t rows) {
+  const hsize_t dims[1] = {static_cast<hsize_t>(rows)};
+  write_data(dataset, H5T_STD_I32LE, H5T_NATIVE_INT32, data, 1, dims);
+}
+
+Hdf5Shape Hdf5File::shape(const std::string& dataset) const {
+  Hdf5Handle dset = open_dataset(dataset);
+  Hdf5Handle space = check(H5Dget_space(dset.get()), H5Sclose, dataset, "cannot get the dataspace");
+  Hdf5Handle type = check(H5Dget_type(dset.get()), H5Tclose, dataset, "cannot get the type");
+  const H5T_class_t cls = H5Tget_class(type.get());
+  if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail(dataset, "is not a numeric dataset");
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank != 1 && rank != 2) fail(dataset, "has rank " + std::to_string(rank) + ", expected 1 or 2");
+  hsize_t dims[2] = {0, 1};
+  check(H5Sget_simple_extent_dims(space.get(), dims, nullptr), dataset, "cannot read the shape");
+  Hdf5Shape s;
+  s.rank = rank;
+  s.rows = dims[0];
+  s.cols = rank == 2 ? dims[1] : 1;
+  s.integer = cls == H5T_INTEGER;
+  s.bytes = H5Tget_size(type.get());
+  close_checked(type, dataset, "datatype");
+  close_checked(space, dataset, "dataspace");
+  close_checked(dset, dataset, "dataset");
+  return s;
+}
+
 Hdf5Array Hdf5File::read(const std::string& dataset) const {
   Hdf5Handle dset = open_dataset(dataset);
   Hdf5Handle space = check(H5Dget_space(dset.get()), H5Sclose, dataset, "cannot get the dataspace");

@@ -53,6 +53,14 @@ struct Hdf5Array {
   std::vector<std::int64_t> integers;  // integer datasets only
 };
 
+// What a dataset holds, without its data: rank 1 (rows) or 2 (rows, cols); element class and size.
+struct Hdf5Shape {
+  int rank = 1;
+  std::size_t rows = 0, cols = 1;
+  bool integer = false;
+  std::size_t bytes = 8;  // size of one element
+};
+
 // Root or group attributes read back: numeric (float or integer) and string ones.
 struct Hdf5Attributes {
   std::map<std::string, double> numbers;
@@ -95,8 +103,13 @@ class Hdf5File {
   // else (rows, cols), row-major; or 64-bit integers of shape (rows).
   void write(const std::string& dataset, const double* data, std::size_t rows, std::size_t cols);
   void write(const std::string& dataset, const std::int64_t* data, std::size_t rows);
+  // 64-bit integers of shape (rows, cols) (e.g. the wall segments' point indices); 32-bit integers of shape (rows).
+  void write(const std::string& dataset, const std::int64_t* data, std::size_t rows, std::size_t cols);
+  void write(const std::string& dataset, const std::int32_t* data, std::size_t rows);
   // A dataset of rank 1 or 2 (floating point or integer).
   Hdf5Array read(const std::string& dataset) const;
+  // The shape and element type of a dataset of rank 1 or 2, without reading its data.
+  Hdf5Shape shape(const std::string& dataset) const;
 
   // Extendible 1-D series (/series/): created chunked with NaN fill from a whole column; the length
   // of one; one element written at `row`, the series extended to `length` first.

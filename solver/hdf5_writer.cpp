@@ -51,7 +51,7 @@ RunWriter::RunWriter(std::string path, const std::vector<std::pair<std::string, 
 RunWriter::RunWriter(std::string path, Continue keep) : path_(std::move(path)) {
   if (keep.outputs < 1) fail_early(path_, "a continued run must keep at least its first output");
   Hdf5File f = Hdf5File::open(path_, Hdf5File::Access::write);
-  for (const std::string_view group : {kSnapshotsGroup, kProfilesGroup})
+  for (const std::string_view group : {kSnapshotsGroup, kWallsGroup, kProfilesGroup})
     for (const std::string& name : f.links(std::string(group)))
       if (output_index(name) >= keep.outputs) f.remove(std::string(group) + "/" + name);
   for (const std::string& name : f.links(std::string(kSeriesGroup))) {
@@ -100,6 +100,24 @@ void RunWriter::write_snapshot(int index, double time, const std::vector<Field>&
   f.set_attribute(group, "time", time);
   for (const auto& [name, value] : attributes) f.set_attribute(group, name, value);
   for (const Field& field : fields) write_field(f, group + "/" + field.name, field);
+  f.close();
+}
+
+void RunWriter::write_walls(int index, const WallLines& walls) {
+  if (index < 0 || index > kMaxOutputIndex) fail_early(path_, "walls index " + std::to_string(index) + " out of range");
+  const std::size_t M = walls.point_count(), K = walls.line_count();
+  if (walls.points.size() != 2 * M || walls.lines.size() != 2 * K)
+    fail_early(path_, "walls: points and lines must have two columns, and one line per wall entry");
+  for (const std::int64_t p : walls.lines)
+    if (p < 0 || std::size_t(p) >= M) fail_early(path_, "walls: line point index " + std::to_string(p) + " out of range");
+  const std::string group = output_group(kWallsGroup, index);
+
+  Hdf5File f = Hdf5File::open(path_, Hdf5File::Access::write);
+  f.remove(group);
+  f.create_group(group);
+  f.write(group + "/points", walls.points.data(), M, 2);
+  f.write(group + "/lines", walls.lines.data(), K, 2);
+  f.write(group + "/wall", walls.wall.data(), K);
   f.close();
 }
 

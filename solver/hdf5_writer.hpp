@@ -3,6 +3,7 @@
 //   /                attributes: schema_version, code_version, case_type, correction_type,
 //                    case_file (resolved TOML text), status, plus any set_root_attribute()
 //   /snapshots/NNNNNN  attribute time; datasets (N) or (N x 2), row-major doubles, or (N) int64
+//   /walls/NNNNNN    the walls at snapshot NNNNNN's time: points (M x 2), lines (K x 2) int64, wall (K) int32
 //   /series/<name>   1-D extendible datasets, one entry per append_series() call
 //   /<group>/<name>  free-form datasets via write_dataset() (e.g. /profiles)
 //   Snapshot groups may carry further numeric attributes (write_snapshot()'s attributes).
@@ -16,6 +17,8 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "solver/wall_lines.hpp"
 
 namespace fvpm {
 
@@ -33,7 +36,7 @@ class RunWriter {
   RunWriter(std::string path, const std::vector<std::pair<std::string, std::string>>& root_attributes);
 
   // Re-opens an existing run file to continue it (`fvpm resume`): keeps the first `outputs`
-  // outputs (snapshots and profiles 0 .. outputs-1) and the first `series_rows` rows of every
+  // outputs (snapshots, their walls and profiles 0 .. outputs-1) and the first `series_rows` rows of every
   // /series/ dataset, and deletes whatever was written after them (by a run killed between two
   // outputs). Root attributes are left as they are.
   struct Continue {
@@ -49,6 +52,9 @@ class RunWriter {
   // Writes /snapshots/%06d with attribute "time", the given numeric attributes and one dataset per field.
   void write_snapshot(int index, double time, const std::vector<Field>& fields,
                       const std::vector<std::pair<std::string, double>>& attributes = {});
+
+  // Writes (replaces) /walls/%06d: datasets points, lines and wall (solver/wall_lines.hpp).
+  void write_walls(int index, const WallLines& walls);
 
   // Appends one row to every /series/<name>. Names first seen later are back-filled with NaN;
   // names missing from a later call get NaN for that row. All series keep equal length.

@@ -13,14 +13,16 @@
 namespace fvpm {
 
 // 1: fields without momentum, snapshots with the time only; 2: momentum and the resume attributes
-// (step, dt, correction_speed_bound, series_rows); 3: the particle id dataset `id`.
-inline constexpr int kSchemaVersion = 3;
+// (step, dt, correction_speed_bound, series_rows); 3: the particle id dataset `id`; 4: the walls of
+// every snapshot (/walls/NNNNNN/points, lines, wall) and the root attribute support_radius.
+inline constexpr int kSchemaVersion = 4;
 inline constexpr int kOldestReadableSchema = 1;
 
 inline constexpr std::string_view kSnapshotsGroup = "/snapshots";
 inline constexpr std::string_view kProfilesGroup = "/profiles";
 inline constexpr std::string_view kSeriesGroup = "/series";
 inline constexpr std::string_view kEventsGroup = "/events";
+inline constexpr std::string_view kWallsGroup = "/walls";  // /walls/NNNNNN/{points, lines, wall} (schema 4)
 inline constexpr int kMaxOutputIndex = 999999;  // output groups are named by six digits
 
 // "/snapshots/000003" for (kSnapshotsGroup, 3); throws std::out_of_range beyond kMaxOutputIndex.

@@ -100,15 +100,20 @@ double Solver::stable_dt() const {
   return dt;
 }
 
-void Solver::move_walls(double t) {
-  if (!moving_walls_) return;
-  domain_.segments.clear();
+std::vector<WallSegment> Solver::walls_at(double t) const {
+  if (!moving_walls_) return segments0_;
+  std::vector<WallSegment> segments;
   for (const WallSegment& s0 : segments0_) {
     const WallProperties& w = walls_[s0.wall];
     if (!w.present(t)) continue;
     const Vec2 d = w.displacement(t);
-    domain_.segments.push_back({s0.a + d, s0.b + d, s0.wall});
+    segments.push_back({s0.a + d, s0.b + d, s0.wall});
   }
+  return segments;
+}
+
+void Solver::move_walls(double t) {
+  if (moving_walls_) domain_.segments = walls_at(t);
 }
 
 void Solver::evaluate(const ParticleState& s, double t, double dt, Rates* rates, bool first_stage, bool volumes) {

@@ -105,6 +105,8 @@ class Solver {
   // Global particle ids (0 .. N-1 at the start): ids()[i] is particle i's, and travels with it if
   // the particles are ever reordered (for locality, or by a domain decomposition).
   const std::vector<std::int64_t>& ids() const { return ids_; }
+  // The wall segments at time t (moving walls displaced, removed ones dropped), from the case's walls.
+  std::vector<WallSegment> walls_at(double t) const;
   // Steps at which a tolerated numerical void was seen (cases without a physical free surface).
   const std::vector<VoidEvent>& void_events() const { return void_events_; }
 
