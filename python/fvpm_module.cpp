@@ -66,7 +66,7 @@ arrival_time(t, v, threshold) -> first time v reaches threshold (linear interpol
 cases(), methods() -> names of the case types and transport velocity corrections
 run(case_file, overrides=[], out="", quiet=True) -> exit status of `fvpm run`
 resume(path, end=None, quiet=True) -> exit status of `fvpm resume`
-Run files (schema in README.md; versions 1 to 3 are read), through the code's own HDF5 reader; a
+Run files (schema in README.md; versions 1 to 4 are read), through the code's own HDF5 reader; a
 missing, damaged or foreign file raises fvpm.RunFileError (an OSError) naming the file:
   read_run(path) -> {"schema_version", "attributes", "series"}: root attributes, /series/ arrays
   read_snapshot(path, index=-1) -> {"index", "attributes", "fields"}: one snapshot (-1: the last)

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <string>
 
 #include "test_paths.hpp"
@@ -67,6 +68,7 @@ TEST_F(Cli, EveryCommandHasItsHelp) {
   const std::map<std::string, std::vector<std::string>> options = {
       {"run", {"CASE", "--set", "--out", "--quiet"}},
       {"resume", {"RUN", "--set", "--quiet"}},
+      {"export", {"RUN", "--out", "--quiet"}},
       {"study", {"STUDY", "--out", "--jobs", "--no-figures", "--dry-run", "--reuse"}},
       {"bench", {"--sizes", "--steps", "--correction"}},
       {"cases", {}},
@@ -423,11 +425,14 @@ TEST_F(Cli, ResumeRejectsWhatItCannotContinue) {
 
 namespace {
 
-// Rewrites a run file as an older schema wrote it: schema 2 without the id datasets; schema 1
-// also without momentum and without the snapshot attributes after `time`.
+// Rewrites a run file as an older schema wrote it: schema 2 without the id datasets, the walls
+// and support_radius (schema 4); schema 1 also without momentum and without the snapshot
+// attributes after `time`.
 void downgrade(const std::string& path, int schema) {
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(f, 0);
+  ASSERT_GE(H5Ldelete(f, "/walls", H5P_DEFAULT), 0);
+  ASSERT_GE(H5Adelete(f, "support_radius"), 0);
   std::vector<std::string> snaps;
   H5Literate_by_name(
       f, "/snapshots", H5_INDEX_NAME, H5_ITER_INC, nullptr,
@@ -450,10 +455,11 @@ void downgrade(const std::string& path, int schema) {
   set_string_attribute(path, "schema_version", std::to_string(schema));
 }
 
-// The datasets of a run file without the particle ids (which older schemas did not write).
+// The datasets of a run file without the particle ids and the walls (which older schemas did not write).
 std::map<std::string, std::vector<double>> without_ids(std::map<std::string, std::vector<double>> d) {
   for (auto it = d.begin(); it != d.end();)
-    it = it->first.size() > 3 && it->first.ends_with("/id") ? d.erase(it) : std::next(it);
+    it = (it->first.size() > 3 && it->first.ends_with("/id")) || it->first.starts_with("walls/") ? d.erase(it)
+                                                                                                : std::next(it);
   return d;
 }
 
@@ -491,6 +497,8 @@ TEST_F(Cli, ResumeReadsSchemaTwoBitForBitAndSchemaOneWithANote) {
   const auto dw = all_datasets(whole), d2 = all_datasets(v2);
   EXPECT_EQ(without_ids(dw), without_ids(d2));        // bit for bit
   EXPECT_EQ(d2.at("snapshots/000004/id"), dw.at("snapshots/000004/id"));  // written from the resume on
+  EXPECT_EQ(d2.at("walls/000004/lines"), dw.at("walls/000004/lines"));
+  EXPECT_EQ(d2.count("walls/000002/lines"), 0u);  // not written before the resume
 
   r = run("resume " + v1 + " --set time.end=0.04");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -532,4 +540,44 @@ TEST_F(Cli, ResumeNamesDamagedAndForeignFiles) {
     EXPECT_NE(r.output.find(b.file + ": "), std::string::npos) << r.output;
     EXPECT_NE(r.output.find(b.reason), std::string::npos) << r.output;
   }
+}
+
+TEST_F(Cli, RunWritesItsXdmfAndExportRefusesBadFiles) {
+  ASSERT_EQ(run("run " + case_file() + " --set discretisation.nx=16 --set time.end=0.02 --quiet --out " + out()).status, 0);
+  const fs::path xdmf = dir / "out.xdmf";
+  ASSERT_TRUE(fs::exists(xdmf));
+  EXPECT_FALSE(fs::exists(dir / "out.xdmf.tmp"));
+  std::stringstream text;
+  text << std::ifstream(xdmf).rdbuf();
+  // Relative reference (the pair can be moved), one temporal entry per snapshot (outputs 0 and 1).
+  EXPECT_NE(text.str().find(">out.h5:/snapshots/000001/position<"), std::string::npos) << text.str();
+  EXPECT_EQ(text.str().find(dir.string()), std::string::npos);
+  std::size_t entries = 0;
+  for (std::size_t at = 0; (at = text.str().find("<Time Value=", at)) != std::string::npos; ++at) ++entries;
+  EXPECT_EQ(entries, 2u);
+
+  const std::string other = (dir / "sub").string();
+  fs::create_directories(other);
+  auto r = run("export " + out() + " --out " + other + "/copy.xdmf");
+  EXPECT_EQ(r.status, 0) << r.output;
+  std::stringstream copy;
+  copy << std::ifstream(other + "/copy.xdmf").rdbuf();
+  EXPECT_NE(copy.str().find(">../out.h5:/snapshots/000000/position<"), std::string::npos) << copy.str();
+
+  const std::string text_file = (dir / "notes.h5").string();
+  std::ofstream(text_file) << "not HDF5\n";
+  const auto before = all_datasets(out());
+  for (const auto& [args, reason] : std::vector<std::pair<std::string, std::string>>{
+           {"export " + (dir / "absent.h5").string(), "absent.h5"},
+           {"export " + text_file, "not an HDF5 file"},
+           {"export " + out() + " --out " + out(), "is the run file itself"},
+           {"export " + out() + " --out " + (dir / "no" / "such.xdmf").string(), "does not exist"},
+           {"export", "needs a run file"}}) {
+    r = run(args);
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(reason), std::string::npos) << args << "\n" << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir / "absent.xdmf"));
+  EXPECT_FALSE(fs::exists(dir / "notes.xdmf"));
+  EXPECT_EQ(all_datasets(out()), before);  // the run file is untouched
 }
