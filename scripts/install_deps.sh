@@ -6,7 +6,8 @@ pkgs=(build-essential cmake pkg-config
       libgtest-dev libgmock-dev googletest
       libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
       pybind11-dev python3-dev python3-pybind11
-      python3-numpy python3-h5py python3-matplotlib python3-pytest)
+      python3-numpy python3-h5py python3-matplotlib python3-pytest
+      python3-paraview xvfb x11-utils xauth)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -76,3 +76,10 @@ foreach(target ${fvpm_gtest_targets})
 endforeach()
 file(GENERATE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/gtest_environment.cmake CONTENT "${fvpm_gtest_environment}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/gtest_environment.cmake)
+
+# RUN.xdmf through VTK's XDMF readers (Debian python3-paraview) and one pvbatch frame under an
+# Xvfb server the test starts itself (skipped with the reason when none can be started).
+add_test(NAME xdmf_paraview
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/test_xdmf.py)
+set_tests_properties(xdmf_paraview PROPERTIES LABELS python TIMEOUT ${FVPM_TIMEOUT_python}
+  ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
