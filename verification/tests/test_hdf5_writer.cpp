@@ -524,3 +524,58 @@ TEST_F(Hdf5WriterTest, AReaderHoldingTheFileOpenDoesNotStopTheWriter) {
 }
 
 }  // namespace
+
+namespace {
+// The file type's class and size of a dataset.
+std::pair<H5T_class_t, std::size_t> dataset_type(hid_t file, const std::string& path) {
+  Id dset(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose, "open dataset " + path);
+  Id type(H5Dget_type(dset), H5Tclose, "type " + path);
+  return {H5Tget_class(type), H5Tget_size(type)};
+}
+}  // namespace
+
+TEST_F(Hdf5WriterTest, WallsAreSharedPointsLineCellsAndWallIndices) {
+  // An open polyline (wall 0, three segments) and a separate closed square (wall 1): the joints are
+  // stored once, the square's last segment closes on its first point.
+  const std::vector<fvpm::WallSegment> segments = {
+      {{0, 1}, {0, 0}, 0}, {{0, 0}, {1, 0}, 0}, {{1, 0}, {1, 1}, 0},
+      {{2, 0}, {3, 0}, 1}, {{3, 0}, {3, 1}, 1}, {{3, 1}, {2, 1}, 1}, {{2, 1}, {2, 0}, 1}};
+  const fvpm::WallLines walls = fvpm::wall_lines(segments);
+  ASSERT_EQ(walls.point_count(), 8u);
+  ASSERT_EQ(walls.line_count(), 7u);
+  RunWriter w(file().string(), {});
+  w.write_walls(3, walls);
+  auto f = open_file(file());
+  const Data p = read_dataset(f, "/walls/000003/points"), l = read_dataset(f, "/walls/000003/lines"),
+             k = read_dataset(f, "/walls/000003/wall");
+  EXPECT_EQ(p.dims, (std::vector<hsize_t>{8, 2}));
+  EXPECT_EQ(l.dims, (std::vector<hsize_t>{7, 2}));
+  EXPECT_EQ(k.dims, (std::vector<hsize_t>{7}));
+  expect_values(p.values, {0, 1, 0, 0, 1, 0, 1, 1, 2, 0, 3, 0, 3, 1, 2, 1}, "points");
+  expect_values(l.values, {0, 1, 1, 2, 2, 3, 4, 5, 5, 6, 6, 7, 7, 4}, "lines");
+  expect_values(k.values, {0, 0, 0, 1, 1, 1, 1}, "wall");
+  EXPECT_EQ(dataset_type(f, "/walls/000003/points"), std::make_pair(H5T_FLOAT, std::size_t{8}));
+  EXPECT_EQ(dataset_type(f, "/walls/000003/lines"), std::make_pair(H5T_INTEGER, std::size_t{8}));
+  EXPECT_EQ(dataset_type(f, "/walls/000003/wall"), std::make_pair(H5T_INTEGER, std::size_t{4}));
+  fvpm::WallLines bad = walls;
+  bad.lines[3] = 8;  // beyond the points
+  EXPECT_THROW(w.write_walls(4, bad), std::runtime_error);
+  EXPECT_THROW(w.write_walls(-1, walls), std::runtime_error);
+}
+
+TEST_F(Hdf5WriterTest, ContinueDropsTheWallsOfDroppedSnapshots) {
+  const std::vector<double> x{1.0, 2.0};
+  const fvpm::WallLines walls = fvpm::wall_lines({{{0, 0}, {1, 0}, 0}});
+  {
+    RunWriter w(file().string(), {{"status", "running"}});
+    for (int k = 0; k < 3; ++k) {
+      w.append_series({{"t", 0.1 * k}});
+      w.write_snapshot(k, 0.1 * k, {{"x", x.data(), 2, 1}});
+      w.write_walls(k, walls);
+    }
+  }
+  RunWriter w(file().string(), RunWriter::Continue{2, 2});
+  auto f = open_file(file());
+  EXPECT_TRUE(path_exists(f, "/walls/000001/lines"));
+  EXPECT_FALSE(path_exists(f, "/walls/000002"));
+}
