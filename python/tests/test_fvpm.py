@@ -199,7 +199,7 @@ def test_readers_follow_the_field_table(tmp_path):
     sim = fvpm.Simulation(TG, overrides=TG_SMALL)
     assert sim.run()["ok"]
     run = fvpm.read_run(str(out))
-    assert run["schema_version"] == 3
+    assert run["schema_version"] == 4
     assert run["attributes"]["status"] == "completed" and run["attributes"]["particles"] == 256
     with h5py.File(out, "r") as f:
         assert np.array_equal(run["series"]["kinetic_energy"], f["series/kinetic_energy"][()])

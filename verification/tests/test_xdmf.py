@@ -235,6 +235,22 @@ def test_export_of_a_previous_schema_file_and_a_moved_pair(runs, tmp_path):
         assert not path.with_suffix(".xdmf").exists()
 
 
+def test_a_resumed_run_describes_every_snapshot(runs, tmp_path):
+    # `fvpm resume` continues the file and its XDMF: the old snapshots and the new one.
+    h5 = tmp_path / "cavity.h5"
+    shutil.copy(runs["cavity"], h5)
+    r = fvpm("resume", str(h5), "--set", "time.end=0.3", "--quiet")
+    assert r.returncode == 0, r.stderr
+    out = reader_output(vtk_xdmf2.vtkXdmfReader, h5.with_suffix(".xdmf"))
+    with h5py.File(h5, "r") as f:
+        snaps = snapshots(f)
+        assert len(snaps) == 4 == len(out)
+        for (index, group), t in zip(snaps, out):
+            assert t == pytest.approx(group.attrs["time"] / f.attrs["time_scale"], rel=1e-15)
+            check_particles(out[t]["particles"], group, f.attrs["support_radius"])
+            check_walls(out[t]["walls"], f["walls"][index])
+
+
 class Xvfb:
     """An Xvfb server on a free display (the server picks it and reports it through -displayfd)."""
 
