@@ -556,6 +556,12 @@ TEST_F(Cli, RunWritesItsXdmfAndExportRefusesBadFiles) {
   for (std::size_t at = 0; (at = text.str().find("<Time Value=", at)) != std::string::npos; ++at) ++entries;
   EXPECT_EQ(entries, 2u);
 
+  // fvpm export rewrites the same description from the file alone.
+  ASSERT_EQ(run("export " + out() + " --quiet").status, 0);
+  std::stringstream again;
+  again << std::ifstream(xdmf).rdbuf();
+  EXPECT_EQ(again.str(), text.str());
+
   const std::string other = (dir / "sub").string();
   fs::create_directories(other);
   auto r = run("export " + out() + " --out " + other + "/copy.xdmf");
