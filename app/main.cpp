@@ -71,7 +71,8 @@ void add_run(CLI::App& app, Request& r) {
   CLI::App* c = subcommand(app, "run", "Run a case to its end time, writing one HDF5 file.",
                            "--set overrides any key of the case file (repeatable), e.g.\n"
                            "  --set discretisation.nx=50 --set time.end=0.2 --set correction.type=none\n"
-                           "Output: one HDF5 file (default: CASE.h5 in the working directory).");
+                           "Output: one HDF5 file (default: CASE.h5 in the working directory) and its XDMF\n"
+                           "description for ParaView beside it (CASE.xdmf).");
   c->add_option("CASE", r.files, "the case file (TOML)")->type_name("CASE.toml");
   add_overrides(*c, r.run.overrides, "override a key of the case file");
   c->add_option("--out", r.run.out, "output file")->type_name("FILE.h5");
