@@ -45,7 +45,11 @@ std::string reference_to(const std::string& h5_path, const std::string& xdmf_pat
 
 }  // namespace
 
-std::string xdmf_path_for(const std::string& h5_path) { return fs::path(h5_path).replace_extension(".xdmf").string(); }
+std::string xdmf_path_for(const std::string& h5_path) {
+  fs::path p(h5_path);
+  if (p.extension() == ".xdmf") return h5_path + ".xdmf";  // never the run file itself (--out RUN.xdmf)
+  return p.replace_extension(".xdmf").string();
+}
 
 XdmfWriter::XdmfWriter(std::string h5_path, std::string xdmf_path)
     : h5_path_(std::move(h5_path)), xdmf_path_(xdmf_path.empty() ? xdmf_path_for(h5_path_) : std::move(xdmf_path)),

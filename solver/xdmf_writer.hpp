@@ -21,7 +21,7 @@
 
 namespace fvpm {
 
-// RUN.h5 -> RUN.xdmf (the extension replaced; appended if there is none).
+// RUN.h5 -> RUN.xdmf (the extension replaced; appended if there is none; RUN.xdmf -> RUN.xdmf.xdmf).
 std::string xdmf_path_for(const std::string& h5_path);
 
 class XdmfWriter {

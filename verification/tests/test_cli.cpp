@@ -586,4 +586,10 @@ TEST_F(Cli, RunWritesItsXdmfAndExportRefusesBadFiles) {
   EXPECT_FALSE(fs::exists(dir / "absent.xdmf"));
   EXPECT_FALSE(fs::exists(dir / "notes.xdmf"));
   EXPECT_EQ(all_datasets(out()), before);  // the run file is untouched
+
+  // A run file named *.xdmf is not overwritten by its description.
+  const std::string odd = (dir / "odd.xdmf").string();
+  ASSERT_EQ(run("run " + case_file() + " --set discretisation.nx=16 --set time.end=0.01 --quiet --out " + odd).status, 0);
+  EXPECT_FALSE(all_datasets(odd).empty());
+  EXPECT_TRUE(fs::exists(odd + ".xdmf"));
 }
