@@ -33,7 +33,8 @@ int export_command(const ExportCommand& cmd) {
   try {
     XdmfWriter writer(cmd.file, out);
     writer.update();
-    if (!cmd.quiet) std::printf("fvpm: wrote %s (%zu snapshots of %s)\n", out.c_str(), writer.snapshots(), cmd.file.c_str());
+    if (!cmd.quiet)
+      std::printf("fvpm: wrote %s (%zu snapshots of %s)\n", out.c_str(), writer.snapshots(), cmd.file.c_str());
   } catch (const std::exception& e) {
     std::cerr << "fvpm: error: " << e.what() << "\n";
     return kExitError;

@@ -11,9 +11,9 @@
 namespace fvpm {
 
 struct WallLines {
-  std::vector<double> points;        // (M, 2) row-major
-  std::vector<std::int64_t> lines;   // (K, 2) row-major, indices into points
-  std::vector<std::int32_t> wall;    // (K)
+  std::vector<double> points;       // (M, 2) row-major
+  std::vector<std::int64_t> lines;  // (K, 2) row-major, indices into points
+  std::vector<std::int32_t> wall;   // (K)
   std::size_t point_count() const { return points.size() / 2; }
   std::size_t line_count() const { return wall.size(); }
 };

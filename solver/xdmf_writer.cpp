@@ -20,11 +20,20 @@ std::string escaped(const std::string& text) {
   std::string out;
   for (const char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -52,7 +61,8 @@ std::string xdmf_path_for(const std::string& h5_path) {
 }
 
 XdmfWriter::XdmfWriter(std::string h5_path, std::string xdmf_path)
-    : h5_path_(std::move(h5_path)), xdmf_path_(xdmf_path.empty() ? xdmf_path_for(h5_path_) : std::move(xdmf_path)),
+    : h5_path_(std::move(h5_path)),
+      xdmf_path_(xdmf_path.empty() ? xdmf_path_for(h5_path_) : std::move(xdmf_path)),
       h5_reference_(reference_to(h5_path_, xdmf_path_)) {}
 
 void XdmfWriter::update() {
@@ -69,7 +79,8 @@ void XdmfWriter::update() {
     return a;
   };
   const Hdf5Attributes root = f.attributes("/");
-  if (const auto it = root.numbers.find("time_scale"); it != root.numbers.end() && it->second > 0) time_scale_ = it->second;
+  if (const auto it = root.numbers.find("time_scale"); it != root.numbers.end() && it->second > 0)
+    time_scale_ = it->second;
   if (const auto it = root.numbers.find("support_radius"); it != root.numbers.end()) support_radius_ = it->second;
 
   std::set<int> present;
@@ -85,7 +96,8 @@ void XdmfWriter::update() {
     Entry e;
     e.time = time->second;
     const Array position = array_of(group, "position");
-    if (position.rank != 2 || position.cols != 2 || position.integer) f.fail(group + "/position", "is not an (N, 2) array of reals");
+    if (position.rank != 2 || position.cols != 2 || position.integer)
+      f.fail(group + "/position", "is not an (N, 2) array of reals");
     e.particles = position.rows;
     e.fields.push_back(position);
     for (const std::string& field : f.links(group)) {
@@ -98,13 +110,14 @@ void XdmfWriter::update() {
       e.points = array_of(walls, "points");
       e.lines = array_of(walls, "lines");
       e.wall = array_of(walls, "wall");
-      e.walls = e.lines.rows > 0 && e.points.rank == 2 && e.points.cols == 2 && e.lines.rank == 2 && e.lines.cols == 2 && e.lines.integer &&
-                e.wall.rows == e.lines.rows;
+      e.walls = e.lines.rows > 0 && e.points.rank == 2 && e.points.cols == 2 && e.lines.rank == 2 &&
+                e.lines.cols == 2 && e.lines.integer && e.wall.rows == e.lines.rows;
     }
     entries_[index] = std::move(e);
   }
   f.close();
-  for (auto it = entries_.begin(); it != entries_.end();) it = present.count(it->first) ? std::next(it) : entries_.erase(it);
+  for (auto it = entries_.begin(); it != entries_.end();)
+    it = present.count(it->first) ? std::next(it) : entries_.erase(it);
 
   const std::string tmp = xdmf_path_ + ".tmp";
   {
@@ -156,8 +169,8 @@ std::string XdmfWriter::xml() const {
     // reader (the XDMF 2 reader does; the Xdmf3 readers skip it with a message).
     if (support_radius_ > 0 && scalar != nullptr) {
       x << "     <Attribute Name=\"support_radius\" AttributeType=\"Scalar\" Center=\"Node\">\n"
-        << "      <DataItem ItemType=\"Function\" Function=\"0 * $0 + " << number(support_radius_)
-        << "\" Dimensions=\"" << e.particles << "\" NumberType=\"Float\" Precision=\"8\">\n";
+        << "      <DataItem ItemType=\"Function\" Function=\"0 * $0 + " << number(support_radius_) << "\" Dimensions=\""
+        << e.particles << "\" NumberType=\"Float\" Precision=\"8\">\n";
       item(group, *scalar, "       ");
       x << "      </DataItem>\n"
         << "     </Attribute>\n";
