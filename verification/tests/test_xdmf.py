@@ -222,7 +222,7 @@ def test_export_of_a_previous_schema_file_and_a_moved_pair(runs, tmp_path):
         shutil.copy(p, moved / p.name)
     out = reader_output(vtk_xdmf2.vtkXdmfReader, moved / "tank.xdmf")
     with h5py.File(moved / "tank.h5", "r") as f:
-        last_index, last = snapshots(f)[-1]
+        _, last = snapshots(f)[-1]
         check_particles(out[max(out)]["particles"], last, f.attrs["support_radius"])
 
     # Not a run file: exit 2, nothing written.
