@@ -81,11 +81,12 @@ def test_gif_has_one_frame_per_snapshot_not_blank_and_changing(cavity_run, speed
 
 
 def test_walls_and_domain_box_are_drawn_when_the_file_has_them(cavity_run, speed_gif, tmp_path):
-    # /walls/NNNNNN/{points, lines, wall} (the layout of the next schema) with a line across the
-    # middle of the cavity, added by hand; and a domain attribute.
+    # /walls/NNNNNN/{points, lines, wall} replaced by hand with the box and a line across the
+    # middle of the cavity; and a domain attribute.
     copy = tmp_path / "walls.h5"
     shutil.copy(cavity_run, copy)
     with h5py.File(copy, "a") as f:
+        del f["walls"]
         for g in f["snapshots"]:
             w = f.create_group(f"walls/{g}")
             w["points"] = np.array([[0, 0], [1, 0], [1, 1], [0, 1], [0.2, 0.5], [0.8, 0.5]], dtype=np.float64)

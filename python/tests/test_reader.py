@@ -68,7 +68,10 @@ def test_snapshots_times_and_every_field_agree_with_h5py(cavity_run):
                 assert isinstance(a, np.ndarray)
                 assert a.dtype == h[name].dtype and a.shape == h[name].shape, (g, name)
                 assert np.array_equal(a, h[name][()]), (g, name)
-            assert snap.walls is None  # this file has no /walls/ group
+            w, hw = snap.walls, f["walls"][g]  # schema 4: the walls at every snapshot
+            assert set(w) == set(hw) == {"points", "lines", "wall"}
+            for name in hw:
+                assert w[name].dtype == hw[name].dtype and np.array_equal(w[name], hw[name][()]), (g, name)
         assert [s.index for s in run] == [int(g) for g in groups]
         # Negative indices count from the end; the C++ reader gives the same fields.
         last, cpp = run.snapshot(-1), fvpm.read_snapshot(str(cavity_run), -1)
@@ -121,13 +124,15 @@ def test_positional_index_differs_from_output_index_without_intermediate_snapsho
 
 
 def test_walls_are_read_when_the_file_has_them(cavity_run, tmp_path):
-    # The /walls/NNNNNN/{points, lines, wall} layout, added by hand beside snapshot 000002.
+    # The /walls/NNNNNN/{points, lines, wall} layout, only beside snapshot 000002 (the run's own
+    # walls removed first: as in a schema-3 file continued by a schema-4 resume).
     copy = tmp_path / "with_walls.h5"
     shutil.copy(cavity_run, copy)
     points = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     lines = np.array([[0, 1], [1, 2], [2, 3], [3, 0]], dtype=np.int64)
     wall = np.array([0, 0, 0, 1], dtype=np.int32)
     with h5py.File(copy, "a") as f:
+        del f["walls"]
         g = f.create_group("walls/000002")
         g["points"], g["lines"], g["wall"] = points, lines, wall
     with fvpm.open_run(copy) as run:
