@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 
+#include "app/scale_check.hpp"
 #include "cases/registry.hpp"
 #include "methods/registry.hpp"
 #include "verification/error_norms.hpp"
@@ -59,6 +60,7 @@ Simulation build(Config cfg, const std::string& source) {
     sim.settings.regions.push_back(reg);
   }
   c.check_all_used();
+  check_scales(c, fc, sim.settings);
 
   // Domain sanity that the case cannot see from its keys alone.
   const Domain d = fc.domain();

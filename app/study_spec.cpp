@@ -99,7 +99,7 @@ std::pair<double, double> two_numbers(TomlTable& r, const std::string& key, cons
   std::vector<double> w;
   if (a)
     for (const auto& e : *a)
-      if (const auto v = toml_number(e)) w.push_back(*v);
+      if (const auto v = toml_number(e); v && std::isfinite(*v)) w.push_back(*v);  // nan, inf: no time
   if (!a || a->size() != 2 || w.size() != 2 || (increasing && !(w[0] < w[1]))) r.fail(key, what);
   return {w[0], w[1]};
 }

@@ -9,6 +9,8 @@
 // doi:10.1016/0021-9991(82)90058-4 (verification/reference/).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "cases/flow_parameters.hpp"
 #include "cases/registry.hpp"
@@ -17,6 +19,15 @@
 namespace fvpm {
 
 namespace {
+
+// Lattice points of the walls' bounding box (filled at the start): 1e8 is 10^4 x 10^4 particles.
+constexpr double kMaxLatticePoints = 1e8;
+
+std::string scientific(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
 
 class LidDrivenCavity final : public FlowCase {
  public:
@@ -30,6 +41,18 @@ class LidDrivenCavity final : public FlowCase {
     dx_ = L_ / nx_;
     walls_ = read_walls(cfg, L_, U_, L_ / U_);
     if (walls_.segments.empty()) cfg.fail("walls", "the cavity needs [[walls]] polylines");
+    // The lattice spans the walls' bounding box: refuse a box that would take hours to fill (and
+    // overflow the int lattice counts) before check_orientation and initial_state loop over it.
+    Vec2 lo = walls_.segments[0].a, hi = lo;
+    for (const auto& s : walls_.segments) {
+      lo = lo.cwiseMin(s.a).cwiseMin(s.b);
+      hi = hi.cwiseMax(s.a).cwiseMax(s.b);
+    }
+    const double lattice = std::ceil((hi.x() - lo.x()) / dx_) * std::ceil((hi.y() - lo.y()) / dx_);
+    if (!(lattice <= kMaxLatticePoints))
+      cfg.fail("walls", "the walls' bounding box spans " + scientific(lattice) + " lattice points at dx = L / " +
+                            std::to_string(nx_) + " (at most " + scientific(kMaxLatticePoints) + ")");
+    check_closed_simple_loops(cfg, walls_, L_);
     check_orientation(cfg, walls_);
     if (initial_state().x.cols() == 0) cfg.fail("walls", "no lattice point lies inside the walls");
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -67,6 +68,90 @@ void check_orientation(const Config& cfg, const WallSet& ws) {
                       " has the fluid on its right; list vertices with the fluid on the left (counter-clockwise "
                       "around the fluid, clockwise around obstacles)");
   }
+}
+
+namespace {
+
+// The index of segment k within its wall (error messages count segments per wall).
+int index_in_wall(const WallSet& ws, std::size_t k) {
+  int index = 0;
+  for (std::size_t q = 0; q < k; ++q)
+    if (ws.segments[q].wall == ws.segments[k].wall) ++index;
+  return index;
+}
+
+std::string vertex_text(const Vec2& p, double length) {
+  char b[64];
+  std::snprintf(b, sizeof b, "(%.6g, %.6g)", p.x() / length, p.y() / length);
+  return b;
+}
+
+// p on the closed segment [a, b], to within the area tolerance `tol` (|cross| <= tol |b - a|).
+bool on_segment(const Vec2& p, const Vec2& a, const Vec2& b, double tol) {
+  const Vec2 d = b - a;
+  const double len = d.norm();
+  if (std::abs(cross(d, p - a)) > tol * len) return false;
+  const double s = d.dot(p - a);
+  return s >= -tol * len && s <= len * len + tol * len;
+}
+
+// The closed segments [a, b] and [c, d] have a point in common (within tol).
+bool segments_meet(const Vec2& a, const Vec2& b, const Vec2& c, const Vec2& d, double tol) {
+  const double o1 = cross(b - a, c - a), o2 = cross(b - a, d - a);
+  const double o3 = cross(d - c, a - c), o4 = cross(d - c, b - c);
+  if (((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0)) && ((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0))) return true;
+  return on_segment(c, a, b, tol) || on_segment(d, a, b, tol) || on_segment(a, c, d, tol) || on_segment(b, c, d, tol);
+}
+
+}  // namespace
+
+void check_closed_simple_loops(const Config& cfg, const WallSet& ws, double length) {
+  const double tol = 1e-9 * length;
+  // Each wall's first and last vertex (segments of one wall are consecutive in ws.segments).
+  std::vector<Vec2> first(ws.properties.size()), last(ws.properties.size());
+  std::vector<bool> seen(ws.properties.size(), false);
+  for (const WallSegment& s : ws.segments) {
+    const auto w = static_cast<std::size_t>(s.wall);
+    if (!seen[w]) first[w] = s.a;
+    seen[w] = true;
+    last[w] = s.b;
+  }
+  for (std::size_t w = 0; w < first.size(); ++w) {
+    if (!seen[w]) continue;
+    bool end_meets = false, start_meets = false;
+    for (std::size_t v = 0; v < first.size(); ++v) {
+      if (!seen[v]) continue;
+      end_meets = end_meets || (last[w] - first[v]).norm() <= tol;
+      start_meets = start_meets || (first[w] - last[v]).norm() <= tol;
+    }
+    const std::string key = "walls." + std::to_string(w) + ".vertices";
+    if (!end_meets)
+      cfg.fail(key, "the last vertex " + vertex_text(last[w], length) +
+                        " is not the first vertex of any wall: the walls must form closed loops around the fluid");
+    if (!start_meets)
+      cfg.fail(key, "the first vertex " + vertex_text(first[w], length) +
+                        " is not the last vertex of any wall: the walls must form closed loops around the fluid");
+  }
+  for (std::size_t i = 0; i < ws.segments.size(); ++i)
+    for (std::size_t j = i + 1; j < ws.segments.size(); ++j) {
+      const WallSegment &p = ws.segments[i], &q = ws.segments[j];
+      const bool p_then_q = (p.b - q.a).norm() <= tol, q_then_p = (q.b - p.a).norm() <= tol;
+      bool bad = false;
+      if (p_then_q || q_then_p) {
+        // Consecutive: they share a vertex; anything more is a fold back (collinear, opposite) or,
+        // for a loop of two segments, both ends shared.
+        const bool collinear = std::abs(cross(p.b - p.a, q.b - q.a)) <= tol * (p.length() + q.length());
+        bad = (collinear && (p.b - p.a).dot(q.b - q.a) < 0) || (p_then_q && q_then_p);
+      } else {
+        bad = segments_meet(p.a, p.b, q.a, q.b, tol);
+      }
+      if (!bad) continue;
+      const std::string what = "segment " + std::to_string(index_in_wall(ws, i)) + " of wall " + std::to_string(p.wall) +
+                               " and segment " + std::to_string(index_in_wall(ws, j)) + " of wall " +
+                               std::to_string(q.wall);
+      cfg.fail("walls." + std::to_string(q.wall) + ".vertices",
+               what + " cross, touch or overlap: the walls must be simple closed loops");
+    }
 }
 
 double distance_to_walls(const Vec2& p, const std::vector<WallSegment>& segs) {

@@ -201,6 +201,7 @@ struct Config::Impl {
         fail(key, "expected " + with_article(what) + ", element " + elem_prefix + std::to_string(i) + " is " +
                       toml_type_name((*arr)[i]));
       }
+      if (!std::isfinite(*v)) fail(key, "element " + elem_prefix + std::to_string(i) + " is not a finite number");
       values.push_back(*v);
     }
     return values;
@@ -289,6 +290,8 @@ double Config::get_double(const std::string& key, std::optional<double> def) con
   }
   const auto v = toml_number(*node);
   if (!v) impl_->wrong_type(key, "number", *node);
+  // TOML has nan and inf; no parameter is meaningful at either (an inf range bound is not a value).
+  if (!std::isfinite(*v)) impl_->fail(key, "expected a finite number, got " + format_g(*v));
   return *v;
 }
 

@@ -42,7 +42,8 @@ class Config {
 
   bool has(const std::string& key) const;
 
-  // Typed getters. Without a default a missing key throws ("missing required key").
+  // Typed getters. Without a default a missing key throws ("missing required key"). The number
+  // getters refuse nan and +-inf (TOML allows both; no parameter means anything at either).
   double get_double(const std::string& key, std::optional<double> def = std::nullopt) const;
   long get_int(const std::string& key, std::optional<long> def = std::nullopt) const;
   bool get_bool(const std::string& key, std::optional<bool> def = std::nullopt) const;

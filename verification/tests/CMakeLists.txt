@@ -11,6 +11,7 @@ function(fvpm_test name label)
 endfunction()
 
 fvpm_test(test_config unit test_config.cpp)
+fvpm_test(test_input_limits unit test_input_limits.cpp)
 fvpm_test(test_case_files unit test_case_files.cpp)
 fvpm_test(test_hdf5_writer unit test_hdf5_writer.cpp)
 fvpm_test(test_run_file unit test_run_file.cpp)
