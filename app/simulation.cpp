@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "app/scale_check.hpp"
 #include "cases/registry.hpp"
@@ -23,6 +24,22 @@ constexpr double kMinPeriodInNeighbourRadii = 3.0;
 constexpr double kDefaultOutputsPerRun = 10.0;
 // Wall segments whose end and start are closer than this (in dx) meet at a vertex.
 constexpr double kVertexTolerance = 1e-12;
+
+// The bounding box of the domain: its walls, and the periodic box along periodic directions.
+std::pair<Vec2, Vec2> domain_box(const Domain& d) {
+  const double inf = std::numeric_limits<double>::infinity();
+  Vec2 lo(inf, inf), hi(-inf, -inf);
+  for (const auto& s : d.segments) {
+    lo = lo.cwiseMin(s.a).cwiseMin(s.b);
+    hi = hi.cwiseMax(s.a).cwiseMax(s.b);
+  }
+  for (int k = 0; k < 2; ++k)
+    if (d.periodic[k]) {
+      lo[k] = d.lo[k];
+      hi[k] = d.hi[k];
+    }
+  return {lo, hi};
+}
 
 // The top-hat support radius R = 2h, and the neighbour radius 2R.
 double support_radius(double h) { return 2.0 * h; }
@@ -57,6 +74,12 @@ Simulation build(Config cfg, const std::string& source) {
       c.fail(k + "box", "must be [x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max (units of L)");
     reg.lo = Vec2(box[0], box[2]) * L;
     reg.hi = Vec2(box[1], box[3]) * L;
+    // A box that misses the domain can never hold a particle (its measures would be empty).
+    // One that holds none at the start is fine (e.g. the dry part of a dam-break tank).
+    const auto [dlo, dhi] = domain_box(fc.domain());
+    if ((reg.hi.array() < dlo.array()).any() || (reg.lo.array() > dhi.array()).any())
+      c.fail(k + "box", "lies outside the domain [" + std::to_string(dlo.x() / L) + ", " + std::to_string(dhi.x() / L) +
+                            "] x [" + std::to_string(dlo.y() / L) + ", " + std::to_string(dhi.y() / L) + "] (units of L)");
     sim.settings.regions.push_back(reg);
   }
   c.check_all_used();

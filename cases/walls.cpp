@@ -116,42 +116,58 @@ void check_closed_simple_loops(const Config& cfg, const WallSet& ws, double leng
     seen[w] = true;
     last[w] = s.b;
   }
+  // Every polyline end meets another end (of any wall, first or last: a reversed wall closes
+  // the loop too, and check_orientation then names it).
   for (std::size_t w = 0; w < first.size(); ++w) {
     if (!seen[w]) continue;
-    bool end_meets = false, start_meets = false;
-    for (std::size_t v = 0; v < first.size(); ++v) {
-      if (!seen[v]) continue;
-      end_meets = end_meets || (last[w] - first[v]).norm() <= tol;
-      start_meets = start_meets || (first[w] - last[v]).norm() <= tol;
-    }
-    const std::string key = "walls." + std::to_string(w) + ".vertices";
-    if (!end_meets)
-      cfg.fail(key, "the last vertex " + vertex_text(last[w], length) +
-                        " is not the first vertex of any wall: the walls must form closed loops around the fluid");
-    if (!start_meets)
-      cfg.fail(key, "the first vertex " + vertex_text(first[w], length) +
-                        " is not the last vertex of any wall: the walls must form closed loops around the fluid");
-  }
-  for (std::size_t i = 0; i < ws.segments.size(); ++i)
-    for (std::size_t j = i + 1; j < ws.segments.size(); ++j) {
-      const WallSegment &p = ws.segments[i], &q = ws.segments[j];
-      const bool p_then_q = (p.b - q.a).norm() <= tol, q_then_p = (q.b - p.a).norm() <= tol;
-      bool bad = false;
-      if (p_then_q || q_then_p) {
-        // Consecutive: they share a vertex; anything more is a fold back (collinear, opposite) or,
-        // for a loop of two segments, both ends shared.
-        const bool collinear = std::abs(cross(p.b - p.a, q.b - q.a)) <= tol * (p.length() + q.length());
-        bad = (collinear && (p.b - p.a).dot(q.b - q.a) < 0) || (p_then_q && q_then_p);
-      } else {
-        bad = segments_meet(p.a, p.b, q.a, q.b, tol);
+    for (const bool at_last : {false, true}) {
+      const Vec2& p = at_last ? last[w] : first[w];
+      bool meets = false;
+      for (std::size_t v = 0; v < first.size() && !meets; ++v) {
+        if (!seen[v]) continue;
+        meets = (v != w || at_last) && (p - first[v]).norm() <= tol;  // not the end itself
+        meets = meets || ((v != w || !at_last) && (p - last[v]).norm() <= tol);
       }
-      if (!bad) continue;
-      const std::string what = "segment " + std::to_string(index_in_wall(ws, i)) + " of wall " + std::to_string(p.wall) +
-                               " and segment " + std::to_string(index_in_wall(ws, j)) + " of wall " +
-                               std::to_string(q.wall);
-      cfg.fail("walls." + std::to_string(q.wall) + ".vertices",
-               what + " cross, touch or overlap: the walls must be simple closed loops");
+      if (!meets)
+        cfg.fail("walls." + std::to_string(w) + ".vertices",
+                 std::string(at_last ? "the last" : "the first") + " vertex " + vertex_text(p, length) +
+                     " meets no other wall end: the walls must form closed loops around the fluid");
     }
+  }
+  auto fail_pair = [&](std::size_t i, std::size_t j, const std::string& how) {
+    const WallSegment &p = ws.segments[i], &q = ws.segments[j];
+    cfg.fail("walls." + std::to_string(q.wall) + ".vertices",
+             "segment " + std::to_string(index_in_wall(ws, i)) + " of wall " + std::to_string(p.wall) + " and segment " +
+                 std::to_string(index_in_wall(ws, j)) + " of wall " + std::to_string(q.wall) + " " + how +
+                 ": the walls must be simple closed loops");
+  };
+  for (std::size_t i = 0; i < ws.segments.size(); ++i) {
+    const WallSegment& p = ws.segments[i];
+    int at_a = 0, at_b = 0;  // other segments ending at p.a, at p.b
+    for (std::size_t j = 0; j < ws.segments.size(); ++j) {
+      if (j == i) continue;
+      const WallSegment& q = ws.segments[j];
+      const bool qa_pa = (q.a - p.a).norm() <= tol, qb_pa = (q.b - p.a).norm() <= tol;
+      const bool qa_pb = (q.a - p.b).norm() <= tol, qb_pb = (q.b - p.b).norm() <= tol;
+      at_a += qa_pa || qb_pa;
+      at_b += qa_pb || qb_pb;
+      if (j < i) continue;  // each pair once below
+      if ((qa_pa || qb_pa) && (qa_pb || qb_pb)) fail_pair(i, j, "join the same two vertices");
+      if (qa_pa || qb_pa || qa_pb || qb_pb) {
+        // Neighbours at a shared vertex S: they overlap if they leave S in the same direction.
+        const Vec2 S = (qa_pa || qb_pa) ? p.a : p.b;
+        const Vec2 dp = ((p.a - S).norm() <= tol ? p.b : p.a) - S, dq = ((q.a - S).norm() <= tol ? q.b : q.a) - S;
+        if (std::abs(cross(dp, dq)) <= tol * (dp.norm() + dq.norm()) && dp.dot(dq) > 0) fail_pair(i, j, "overlap");
+      } else if (segments_meet(p.a, p.b, q.a, q.b, tol)) {
+        fail_pair(i, j, "cross or touch");
+      }
+    }
+    if (at_a > 1 || at_b > 1)
+      cfg.fail("walls." + std::to_string(p.wall) + ".vertices",
+               "the vertex " + vertex_text(at_a > 1 ? p.a : p.b, length) + " of segment " +
+                   std::to_string(index_in_wall(ws, i)) + " is shared by more than two segments: the walls must be "
+                   "simple closed loops");
+  }
 }
 
 double distance_to_walls(const Vec2& p, const std::vector<WallSegment>& segs) {

@@ -37,8 +37,8 @@ bool inside_walls(const Vec2& p, const std::vector<WallSegment>& segments);
 void check_orientation(const Config& cfg, const WallSet& walls);
 
 // For closed domains, before check_orientation (whose inside test assumes simple closed loops):
-// every wall's last vertex is some wall's first vertex and vice versa (the polylines chain into
-// closed loops), and no two segments meet except consecutive ones at their shared vertex (no
+// every end of a wall's polyline meets an end of another wall (or its own other end): the
+// polylines chain into closed loops; and no two segments meet except consecutive ones at their shared vertex (no
 // crossing, touching or folding back). `length` scales the coincidence tolerance.
 void check_closed_simple_loops(const Config& cfg, const WallSet& walls, double length);
 

@@ -52,6 +52,13 @@ foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_me
     ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
 endforeach()
 
+# Fuzzed case and study files (issue 19 item 2): >= 300 + 100 seeded mutants through the executable,
+# two at a time (PROCESSORS 2, so that ctest -j2 runs nothing beside it); about 1 min.
+add_test(NAME fuzz_input_files
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py)
+set_tests_properties(fuzz_input_files PROPERTIES LABELS unit TIMEOUT 600 PROCESSORS 2
+  ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
+
 fvpm_test(test_geometry unit test_geometry.cpp)
 fvpm_test(test_segment_grid unit test_segment_grid.cpp)
 fvpm_test(test_neighbour_search unit test_neighbour_search.cpp)

@@ -77,6 +77,10 @@ TEST(InputLimits, WallsMustNotCrossOrFoldBack) {
                                            "[[1.0, 1.0], [0.5, 1.0], [0.7, 1.0], [0.0, 1.0]]"))
                            .reason(),
                        "overlap"));
+  // A figure 8: the cavity's wall passes twice through (0.5, 0.5).
+  EXPECT_TRUE(contains(refusal(cavity_with("[[0.0, 1.0], [0.5, 0.5], [0.0, 0.0], [1.0, 0.0], [0.5, 0.5], [1.0, 1.0]]"))
+                           .reason(),
+                       "more than two segments"));
   // A wall touching another away from the vertex they share: the lid dips onto the bottom.
   const ConfigError e = refusal(cavity_with("[[0.0, 1.0], [0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]",
                                             "[[1.0, 1.0], [0.5, 0.0], [0.0, 1.0]]"));
@@ -110,4 +114,13 @@ TEST(InputLimits, DerivedScalesMustBeRepresentable) {
 TEST(InputLimits, TheOutputIntervalMustBeResolvable) {
   const ConfigError e = refusal(kCavity, {"time.end=1.0", "time.output_interval=1e-14"});
   EXPECT_EQ(e.key(), "time.output_interval");
+}
+
+// A monitor region entirely outside the cavity ran, with measures over no particle at every output.
+TEST(InputLimits, RegionsMustMeetTheDomain) {
+  const ConfigError e = refusal(std::string(kCavity) + "[[regions]]\nname = \"far\"\nbox = [2.0, 3.0, 2.0, 3.0]\n");
+  EXPECT_EQ(e.key(), "regions.0.box");
+  // Inside the cavity (or partly), the box is fine even if it holds no particle yet.
+  EXPECT_NO_THROW(load_simulation_from_string(std::string(kCavity) + "[[regions]]\nname = \"corner\"\nbox = [0.9, 1.5, 0.9, 1.5]\n",
+                                              "case.toml", {}));
 }
