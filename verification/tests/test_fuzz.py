@@ -39,7 +39,8 @@ mutant's value, or the default of a dropped key, is then what runs), nor when th
 end time) is not generated: a valid long run is no input error. The study mutants run
 `fvpm study MUTANT.toml --dry-run`, which parses the study and loads every run's case.
 
-Run time: about 40 s on one core, two mutants at a time (OMP_NUM_THREADS=1).
+Run time: 33-40 s wall with two mutants at a time (OMP_NUM_THREADS=1), about 17 s of CPU, on the shared
+2-core machine.
 """
 import os
 import random
