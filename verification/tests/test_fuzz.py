@@ -9,14 +9,16 @@ leaves a file is a failure.
 
 Seed: FUZZ_SEED below (override with the environment variable FVPM_FUZZ_SEED). On failure the test
 prints the seed, each failing mutant's name, kind, description, command and output, and keeps the
-mutant files in FVPM_FUZZ_KEEP (if set) so that a failure can be reproduced by hand.
+mutant files in FVPM_FUZZ_KEEP (if set; with outcomes.txt, one line per mutant) so that a failure
+can be reproduced by hand. The mutants depend on the text of the shipped files: the seed reproduces
+them at a given commit.
 
 Mutant kinds (case files; the same text-level edits for the study files, without the wall kinds):
   wrong_type     a value replaced by one of another TOML type (string, boolean, array, inline table,
                  date; a number written as a string)
   nan            a value (or one coordinate of a wall vertex) replaced by nan
   inf            ... by +inf or -inf
-  huge           ... by 1e300, 1.8e308 or, for an integer, 2^63 - 1 and 2^31 + 1
+  huge           ... by 1e30, 1e300 or 1.8e308, or for an integer by 2^63 - 1, 2^31 + 1 or 1e12
   zero           ... by 0 (0.0 for a float)
   negative       ... by minus its value (-1 for zero, false or a string)
   drop_key       a key = value line removed
@@ -34,8 +36,7 @@ Mutant kinds (case files; the same text-level edits for the study files, without
 How --set interacts: a case mutant runs with `--set time.end=<tiny>` and a coarse
 `--set discretisation.nx=<n>` so that it takes one or a few steps. An override replaces the key in
 the file, so neither is passed when the mutated key is that key (time.end or discretisation.nx: the
-mutant's value, or the default of a dropped key, is then what runs), nor when the [time] or
-[discretisation] table itself is mutated. A time.end mutant that would be a valid long run (a huge
+mutant's value, or the default of a dropped key, is then what runs). A time.end mutant that would be a valid long run (a huge
 end time) is not generated: a valid long run is no input error. The study mutants run
 `fvpm study MUTANT.toml --dry-run`, which parses the study and loads every run's case.
 
@@ -244,9 +245,9 @@ def set_path(v, path, new):
 
 def overrides_for(stem, mutated_keys):
     ov = []
-    if not any(k == "time.end" or k == "time" for k in mutated_keys):
+    if "time.end" not in mutated_keys:
         ov.append(f"time.end={TINY_END}")
-    if not any(k == "discretisation.nx" or k == "discretisation" for k in mutated_keys):
+    if "discretisation.nx" not in mutated_keys:
         ov.append(f"discretisation.nx={COARSE_NX[stem]}")
     return ov
 
@@ -411,10 +412,8 @@ def make_mutant(rng, src, kind, is_case, serial):
         data, key, what = mutate_outside(rng, stem, text)
     m = Mutant(f"{serial:04d}_{stem}_{kind}", src, kind, what, data, key, must_name)
     if is_case:
-        forced = [k for k in ("time.end", "discretisation.nx", "time", "discretisation") if key == k]
-        if kind in ("drop_key", "duplicate_key") and key in ("time.end", "discretisation.nx"):
-            forced.append(key)
-        m.overrides = overrides_for(stem, forced)
+        # The mutated key (changed, dropped or repeated) is not overridden.
+        m.overrides = overrides_for(stem, [key] if key in ("time.end", "discretisation.nx") else [])
     return m
 
 
@@ -511,6 +510,30 @@ def run_mutant(m, root, is_case):
     why = judge(m, path, proc, out_dir)
     shutil.rmtree(out_dir)
     return m, cmd, proc, why
+
+
+def test_judge_rejects_every_bad_outcome(tmp_path):
+    """The judge itself: each outcome the brief forbids is a failure, the allowed ones are not."""
+    path = tmp_path / "m.toml"
+    m = Mutant("m", path, "nan", "x", b"", key="physics.length", must_name_key=True)
+    ok = f"fvpm: error: {path}: key 'physics.length': expected a finite number, got nan\n"
+
+    def outcome(rc, err, leave=False):
+        out = tmp_path / f"out{rc}{len(err)}{leave}"
+        out.mkdir()
+        if leave:
+            (out / "run.h5").write_bytes(b"")
+        return judge(m, path, subprocess.CompletedProcess([], rc, "", err), out)
+
+    assert outcome(0, "") == "" and outcome(3, "fvpm: run stopped") == "" and outcome(2, ok) == ""
+    assert outcome(2, f"fvpm: error: {path}: TOML syntax error at line 3, column 1: x") == ""
+    assert "signal" in outcome(-11, "")
+    assert "signal" in outcome(-6, "terminate called after throwing an instance of 'std::length_error'")
+    assert outcome(1, "fvpm: error: disk full") == "exit 1"
+    assert "left" in outcome(2, ok, leave=True)
+    assert "naming the file" in outcome(2, "fvpm: error: key 'physics.length': bad\n")
+    assert "key" in outcome(2, f"fvpm: error: {path}: something went wrong\n")
+    assert "another key" in outcome(2, f"fvpm: error: {path}: key 'physics.velocity': bad\n")
 
 
 def test_unmutated_files_run(tmp_path):
