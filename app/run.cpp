@@ -278,7 +278,13 @@ int report_runtime_error(const std::exception& e) {
 }  // namespace
 
 int run_command(const RunCommand& cmd) {
-  std::optional<Simulation> loaded = load_or_report([&] { return load_simulation(cmd.case_file, cmd.overrides); });
+  std::optional<Simulation> loaded;
+  try {  // anything but a ConfigError from setting up is a defect (a check missing): exit 1, no abort
+    loaded = load_or_report([&] { return load_simulation(cmd.case_file, cmd.overrides); });
+  } catch (const std::exception& e) {
+    std::cerr << "fvpm: error: " << cmd.case_file << ": cannot set up the case: " << e.what() << "\n";
+    return kExitError;
+  }
   if (!loaded) return kExitBadInput;
   Simulation& sim = *loaded;
   std::string out = cmd.out;

@@ -1,6 +1,7 @@
 #include "app/simulation.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <utility>
 
@@ -22,6 +23,8 @@ namespace {
 constexpr double kMinPeriodInNeighbourRadii = 3.0;
 // Without an explicit time.output_interval, this many outputs over the run.
 constexpr double kDefaultOutputsPerRun = 10.0;
+// A run needing more steps than this (weeks at any resolution) is refused as bad input.
+constexpr double kMaxSteps = 1e9;
 // Wall segments whose end and start are closer than this (in dx) meet at a vertex.
 constexpr double kVertexTolerance = 1e-12;
 
@@ -92,6 +95,17 @@ Simulation build(Config cfg, const std::string& source) {
       c.fail("discretisation.nx", "the periodic box must be at least 3 neighbour radii (12 h) long");
 
   sim.solver = std::make_unique<Solver>(fc, std::move(correction), options);
+  // Keys each in range can still ask for an impossible number of steps (time.cfl = 1e-30, or
+  // physics.reynolds = 1e-30: a viscous step limit of 1e-30 dx^2): refuse what could never end.
+  const double dt0 = sim.solver->stable_dt();
+  if (sim.settings.end > 0.0 && !(sim.settings.end / dt0 <= kMaxSteps)) {
+    char reason[320];
+    std::snprintf(reason, sizeof reason,
+                  "needs about %.3g steps (more than %.0e) of the stable step %.3g at the start (time.cfl = %g, "
+                  "sound speed %.3g, viscosity %.3g, body force %.3g in solver units)",
+                  sim.settings.end / dt0, kMaxSteps, dt0, options.cfl, fc.eos().c0, fc.viscosity(), fc.max_body_force());
+    c.fail("time.end", reason);
+  }
   return sim;
 }
 

@@ -249,6 +249,9 @@ int study_command(const StudyCommand& cmd) {
   } catch (const ConfigError& e) {
     std::cerr << "fvpm: error: " << e.what() << "\n";
     return kExitBadInput;
+  } catch (const std::exception& e) {  // a defect (a check missing): exit 1, no abort
+    std::cerr << "fvpm: error: " << cmd.file << ": cannot set up the study: " << e.what() << "\n";
+    return kExitError;
   }
   const std::vector<StudyRun> runs = spec.runs();
   if (cmd.dry_run) {

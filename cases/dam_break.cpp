@@ -55,6 +55,7 @@ class DamBreak final : public FlowCase {
     const double R = 2.0 * hdx_ * dx_;
     auto whole = [&](const std::string& key, double v) {
       if (std::abs(v / dx_ - std::round(v / dx_)) > 1e-6) cfg.fail(key, "must be a whole number of particle spacings");
+      if (std::round(v / dx_) < 1.0) cfg.fail(key, "must be at least one particle spacing");
     };
     whole("column.length", col_len_);
     whole("column.height", col_h_);

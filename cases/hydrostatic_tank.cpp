@@ -36,6 +36,7 @@ class HydrostaticTank final : public FlowCase {
     if (top_ - H_ < 4.0 * hdx_ * dx_) cfg.fail("tank.height", "the ceiling must lie more than 2R above the liquid");
     if (std::abs(W_ / dx_ - std::round(W_ / dx_)) > 1e-9 * W_ / dx_)
       cfg.fail("tank.width", "must be a whole number of particle spacings (H / discretisation.nx)");
+    if (std::round(W_ / dx_) < 1.0) cfg.fail("tank.width", "must be at least one particle spacing");
   }
 
   std::string type() const override { return "hydrostatic_tank"; }

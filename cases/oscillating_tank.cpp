@@ -51,6 +51,7 @@ class OscillatingTank final : public FlowCase {
     if (top_ - D_ < 4.0 * hdx_ * dx_ + 4.0 * A_) cfg.fail("tank.height", "the ceiling must lie more than 2R above the liquid");
     if (std::abs(D_ / dx_ - std::round(D_ / dx_)) > 1e-9 * D_ / dx_)
       cfg.fail("tank.depth", "must be a whole number of particle spacings (L / discretisation.nx)");
+    if (std::round(D_ / dx_) < 1.0) cfg.fail("tank.depth", "must be at least one particle spacing");
   }
 
   std::string type() const override { return "oscillating_tank"; }

@@ -19,6 +19,7 @@ Mutant kinds (case files; the same text-level edits for the study files, without
   nan            a value (or one coordinate of a wall vertex) replaced by nan
   inf            ... by +inf or -inf
   huge           ... by 1e30, 1e300 or 1.8e308, or for an integer by 2^63 - 1, 2^31 + 1 or 1e12
+  tiny           ... by 1e-30, 1e-300 or 5e-324 (the smallest denormal); 1 for an integer
   zero           ... by 0 (0.0 for a float)
   negative       ... by minus its value (-1 for zero, false or a string)
   drop_key       a key = value line removed
@@ -36,8 +37,9 @@ Mutant kinds (case files; the same text-level edits for the study files, without
 How --set interacts: a case mutant runs with `--set time.end=<tiny>` and a coarse
 `--set discretisation.nx=<n>` so that it takes one or a few steps. An override replaces the key in
 the file, so neither is passed when the mutated key is that key (time.end or discretisation.nx: the
-mutant's value, or the default of a dropped key, is then what runs). A time.end mutant that would be a valid long run (a huge
-end time) is not generated: a valid long run is no input error. The study mutants run
+mutant's value, or the default of a dropped key, is then what runs). A time.end mutant that
+would be a valid long run (a huge end time) is not generated: a valid long run is no input error.
+The study mutants run
 `fvpm study MUTANT.toml --dry-run`, which parses the study and loads every run's case.
 
 Run time: 33-40 s wall with two mutants at a time (OMP_NUM_THREADS=1), about 17 s of CPU, on the shared
@@ -79,7 +81,7 @@ COARSE_NX = {
 SLOW_STUDIES = {"taylor_green_convergence": 1, "lid_driven_cavity_complex_methods": 3,
                 "lid_driven_cavity_methods_100": 3, "taylor_green_methods": 3}
 
-VALUE_KINDS = ["wrong_type", "nan", "inf", "huge", "zero", "negative"]
+VALUE_KINDS = ["wrong_type", "nan", "inf", "huge", "tiny", "zero", "negative"]
 TEXT_KINDS = ["drop_key", "duplicate_key", "unknown_key", "truncated", "garbage"]
 WALL_KINDS = ["wall_too_few", "wall_repeated", "wall_self_intersection", "wall_wrong_side", "wall_outside",
               "wall_open", "wall_bad_vertex"]
@@ -217,6 +219,10 @@ def value_literal(rng, kind, v):
         if isinstance(v, int) and not isinstance(v, bool):
             return rng.choice(["9223372036854775807", "2147483649", "1000000000000"])
         return rng.choice(["1e300", "1.7976931348623157e308", "1e30"])
+    if kind == "tiny":
+        if isinstance(v, int) and not isinstance(v, bool):
+            return "1"
+        return rng.choice(["1e-300", "5e-324", "1e-30"])
     if kind == "zero":
         return "0.0" if isinstance(v, float) else "0"
     if kind == "negative":

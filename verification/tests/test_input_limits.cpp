@@ -124,3 +124,24 @@ TEST(InputLimits, RegionsMustMeetTheDomain) {
   EXPECT_NO_THROW(load_simulation_from_string(std::string(kCavity) + "[[regions]]\nname = \"corner\"\nbox = [0.9, 1.5, 0.9, 1.5]\n",
                                               "case.toml", {}));
 }
+
+// column.height = 1e-300 rounded to zero particle spacings and passed the whole-number check; the
+// liquid block's set-up then threw std::invalid_argument (an abort).
+TEST(InputLimits, ALiquidBlockHoldsAtLeastOneSpacing) {
+  const std::string dam = "[case]\ntype = \"dam_break\"\n[gate]\ntype = \"none\"\n[time]\nend = 0.0\n";
+  EXPECT_NO_THROW(load_simulation_from_string(dam, "case.toml", {"discretisation.nx=10"}));
+  EXPECT_EQ(refusal(dam, {"discretisation.nx=10", "column.height=1e-300"}).key(), "column.height");
+  EXPECT_EQ(refusal(dam, {"discretisation.nx=10", "column.length=5e-324"}).key(), "column.length");
+  const std::string tank = "[case]\ntype = \"hydrostatic_tank\"\n[time]\nend = 0.0\n";
+  EXPECT_EQ(refusal(tank, {"tank.width=1e-30"}).key(), "tank.width");
+}
+
+// time.cfl = 1e-30 (in its range (0, 1]) or physics.reynolds = 1e-30 asked for 1e25 steps or more:
+// the run hung. The stable step at the start bounds the step count.
+TEST(InputLimits, ARunMustBeAbleToEnd) {
+  const ConfigError e = refusal(kCavity, {"time.end=1.0", "time.cfl=1e-30"});
+  EXPECT_EQ(e.key(), "time.end");
+  EXPECT_TRUE(contains(e.reason(), "steps")) << e.what();
+  EXPECT_EQ(refusal(kCavity, {"time.end=1.0", "physics.reynolds=1e-30"}).key(), "time.end");
+  EXPECT_NO_THROW(load_simulation_from_string(kCavity, "case.toml", {"time.end=1.0", "time.cfl=1e-3"}));
+}
