@@ -42,8 +42,8 @@ would be a valid long run (a huge end time) is not generated: a valid long run i
 The study mutants run
 `fvpm study MUTANT.toml --dry-run`, which parses the study and loads every run's case.
 
-Run time: 33-40 s wall with two mutants at a time (OMP_NUM_THREADS=1), about 17 s of CPU, on the shared
-2-core machine.
+Run time: 12-55 s wall with two mutants at a time (OMP_NUM_THREADS=1), depending on the load of the
+shared 2-core machine; about 19 s of CPU.
 """
 import os
 import random
