@@ -1,8 +1,11 @@
 #include "app/simulation.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <utility>
 
+#include "app/scale_check.hpp"
 #include "cases/registry.hpp"
 #include "methods/registry.hpp"
 #include "verification/error_norms.hpp"
@@ -20,8 +23,26 @@ namespace {
 constexpr double kMinPeriodInNeighbourRadii = 3.0;
 // Without an explicit time.output_interval, this many outputs over the run.
 constexpr double kDefaultOutputsPerRun = 10.0;
+// A run needing more steps than this (weeks at any resolution) is refused as bad input.
+constexpr double kMaxSteps = 1e9;
 // Wall segments whose end and start are closer than this (in dx) meet at a vertex.
 constexpr double kVertexTolerance = 1e-12;
+
+// The bounding box of the domain: its walls, and the periodic box along periodic directions.
+std::pair<Vec2, Vec2> domain_box(const Domain& d) {
+  const double inf = std::numeric_limits<double>::infinity();
+  Vec2 lo(inf, inf), hi(-inf, -inf);
+  for (const auto& s : d.segments) {
+    lo = lo.cwiseMin(s.a).cwiseMin(s.b);
+    hi = hi.cwiseMax(s.a).cwiseMax(s.b);
+  }
+  for (int k = 0; k < 2; ++k)
+    if (d.periodic[k]) {
+      lo[k] = d.lo[k];
+      hi[k] = d.hi[k];
+    }
+  return {lo, hi};
+}
 
 // The top-hat support radius R = 2h, and the neighbour radius 2R.
 double support_radius(double h) { return 2.0 * h; }
@@ -56,9 +77,16 @@ Simulation build(Config cfg, const std::string& source) {
       c.fail(k + "box", "must be [x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max (units of L)");
     reg.lo = Vec2(box[0], box[2]) * L;
     reg.hi = Vec2(box[1], box[3]) * L;
+    // A box that misses the domain can never hold a particle (its measures would be empty).
+    // One that holds none at the start is fine (e.g. the dry part of a dam-break tank).
+    const auto [dlo, dhi] = domain_box(fc.domain());
+    if ((reg.hi.array() < dlo.array()).any() || (reg.lo.array() > dhi.array()).any())
+      c.fail(k + "box", "lies outside the domain [" + std::to_string(dlo.x() / L) + ", " + std::to_string(dhi.x() / L) +
+                            "] x [" + std::to_string(dlo.y() / L) + ", " + std::to_string(dhi.y() / L) + "] (units of L)");
     sim.settings.regions.push_back(reg);
   }
   c.check_all_used();
+  check_scales(c, fc, sim.settings);
 
   // Domain sanity that the case cannot see from its keys alone.
   const Domain d = fc.domain();
@@ -67,6 +95,17 @@ Simulation build(Config cfg, const std::string& source) {
       c.fail("discretisation.nx", "the periodic box must be at least 3 neighbour radii (12 h) long");
 
   sim.solver = std::make_unique<Solver>(fc, std::move(correction), options);
+  // Keys each in range can still ask for an impossible number of steps (time.cfl = 1e-30, or
+  // physics.reynolds = 1e-30: a viscous step limit of 1e-30 dx^2): refuse what could never end.
+  const double dt0 = sim.solver->stable_dt();
+  if (sim.settings.end > 0.0 && !(sim.settings.end / dt0 <= kMaxSteps)) {
+    char reason[320];
+    std::snprintf(reason, sizeof reason,
+                  "needs about %.3g steps (more than %.0e) of the stable step %.3g at the start (time.cfl = %g, "
+                  "sound speed %.3g, viscosity %.3g, body force %.3g in solver units)",
+                  sim.settings.end / dt0, kMaxSteps, dt0, options.cfl, fc.eos().c0, fc.viscosity(), fc.max_body_force());
+    c.fail("time.end", reason);
+  }
   return sim;
 }
 

@@ -11,6 +11,7 @@ function(fvpm_test name label)
 endfunction()
 
 fvpm_test(test_config unit test_config.cpp)
+fvpm_test(test_input_limits unit test_input_limits.cpp)
 fvpm_test(test_case_files unit test_case_files.cpp)
 fvpm_test(test_hdf5_writer unit test_hdf5_writer.cpp)
 fvpm_test(test_run_file unit test_run_file.cpp)
@@ -57,6 +58,13 @@ add_test(NAME install_tree
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
                  ${CMAKE_COMMAND} ${CMAKE_CPACK_COMMAND} $<TARGET_EXISTS:fvpm_python>)
 set_tests_properties(install_tree PROPERTIES LABELS install TIMEOUT ${FVPM_TIMEOUT_install}
+  ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
+
+# Fuzzed case and study files (issue 19 item 2): >= 300 + 100 seeded mutants through the executable,
+# two at a time (PROCESSORS 2, so that ctest -j2 runs nothing beside it); about 1 min.
+add_test(NAME fuzz_input_files
+         COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_fuzz.py)
+set_tests_properties(fuzz_input_files PROPERTIES LABELS unit TIMEOUT 600 PROCESSORS 2
   ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
 
 fvpm_test(test_geometry unit test_geometry.cpp)
