@@ -117,6 +117,8 @@ class RunFileOutput final : public RunHooks {
         t_start_(sim.solver->time()), steps_start_(sim.solver->steps()) {}
 
   void output(const OutputEvent& e) override {
+    RunWriter::Batch batch(writer_);  // the whole output is published at once, or not at all
+    write_pending_rows();
     writer_.append_series(output_series(sim_));
     if (sim_.settings.snapshots || e.kind != OutputEvent::Kind::interval)
       write_snapshot(writer_, e.index, sim_, e.correction_speed_bound);
@@ -125,8 +127,15 @@ class RunFileOutput final : public RunHooks {
     // The wall time so far: a killed run resumed later adds to it (the work after the last
     // output, which the resumed run repeats, is not counted).
     writer_.set_root_attribute("wall_time", wall_time());
+    batch.commit();
   }
-  void series_row() override { writer_.append_series(output_series(sim_)); }
+  // Rows between outputs are kept until the next output's session (each session copies the
+  // file). A kill loses none that resume would keep: it drops the rows after the last snapshot.
+  void series_row() override { pending_rows_.push_back(output_series(sim_)); }
+  void write_pending_rows() {
+    for (const SeriesRow& row : pending_rows_) writer_.append_series(row);
+    pending_rows_.clear();
+  }
   bool after_step() override {
     threads_.tick();
     if (!quiet_ && seconds_since(last_print_) > (tty_ ? kProgressSecondsTty : kProgressSecondsLog)) print_progress();
@@ -156,6 +165,7 @@ class RunFileOutput final : public RunHooks {
 
   Simulation& sim_;
   RunWriter& writer_;
+  std::vector<SeriesRow> pending_rows_;
   ThreadGovernor threads_;
   bool quiet_, tty_;
   double wall_before_, t_start_;
@@ -219,9 +229,16 @@ int advance(Simulation& sim, RunWriter& writer, int outputs_written, const std::
   const DriverResult result = driver.run(hooks);
   hooks.clear_progress();
   const double segment = hooks.segment_seconds();
+  RunWriter::Batch batch(writer);
+  hooks.write_pending_rows();  // (none: the driver ends on an output)
   record_run_end(writer, sim, wall_before + segment, quiet);
-  if (!result.health.ok) return report_breakdown(writer, sim, result.health, driver.outputs_written(), out);
+  if (!result.health.ok) {
+    const int status = report_breakdown(writer, sim, result.health, driver.outputs_written(), out);
+    batch.commit();
+    return status;
+  }
   writer.set_root_attribute("status", "completed");
+  batch.commit();
   if (!quiet) print_summary(sim, segment, hooks.steps_start(), wall_before + segment, out);
   return kExitOk;
 }
@@ -248,6 +265,7 @@ RunWriter create_run_file(const std::string& out, const Simulation& sim, const s
                          {"case_file", sim.config.resolved_text()},
                          {"case_path", case_path},
                          {"status", "running"}});
+  RunWriter::Batch batch(writer);
   writer.set_root_attribute("time_scale", sim.flow_case->time_scale());
   writer.set_root_attribute("dx", s.dx());
   writer.set_root_attribute("reference_velocity", s.reference_velocity());
@@ -256,6 +274,7 @@ RunWriter create_run_file(const std::string& out, const Simulation& sim, const s
   writer.set_root_attribute("density", s.eos().rho0);
   writer.set_root_attribute("gravity", sim.flow_case->body_force(0.0).norm());
   mark_writer(writer);
+  batch.commit();
   return writer;
 }
 
@@ -457,10 +476,12 @@ int continue_run(const std::string& file, const RunFile& rf, Simulation& sim, co
   const Solver& s = *sim.solver;
   const double ts = sim.flow_case->time_scale();
   RunWriter writer(file, RunWriter::Continue{p.snapshot + 1, p.series_rows});
+  RunWriter::Batch batch(writer);
   writer.set_root_attribute("case_file", sim.config.resolved_text());
   writer.set_root_attribute("resumes", rf.number_or("resumes", 0) + 1);
   writer.set_root_attribute("resumed_from_time", s.time() / ts);
   mark_writer(writer);
+  batch.commit();
   if (!quiet) {
     std::fprintf(stderr, "fvpm: resuming %s from output %d at t = %.6g (step %ld) to t = %.6g\n", file.c_str(),
                  p.snapshot, s.time() / ts, s.steps(), sim.settings.end / ts);

@@ -9,6 +9,7 @@ add_library(fvpm_solver
   solver.cpp
   run_driver.cpp
   hdf5_file.cpp
+  side_file.cpp
   run_file_schema.cpp
   options.cpp
   data_dir.cpp

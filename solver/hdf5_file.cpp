@@ -85,36 +85,38 @@ void Hdf5Handle::release() noexcept {
 Hdf5File::Hdf5File(std::string path, Hdf5Handle file, bool writable)
     : path_(std::move(path)), file_(std::move(file)), writable_(writable) {}
 
-Hdf5File Hdf5File::create(const std::string& path) {
+Hdf5File Hdf5File::create(const std::string& file, const std::string& shown_as) {
   silence_hdf5_errors();
-  const hid_t id = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  const std::string& path = shown_as.empty() ? file : shown_as;
+  const hid_t id = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (id < 0) fail_file(path, "cannot create file");
   return Hdf5File(path, Hdf5Handle(id, H5Fclose), true);
 }
 
-Hdf5File Hdf5File::open(const std::string& path, Access access) {
+Hdf5File Hdf5File::open(const std::string& file, Access access, const std::string& shown_as) {
   silence_hdf5_errors();
+  const std::string& path = shown_as.empty() ? file : shown_as;
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw Hdf5Error(path + ": no such file");
-  const htri_t hdf5 = H5Fis_hdf5(path.c_str());
+  if (!std::filesystem::exists(file, ec)) throw Hdf5Error(path + ": no such file");
+  const htri_t hdf5 = H5Fis_hdf5(file.c_str());
   if (hdf5 == 0) throw Hdf5Error(path + ": not an HDF5 file");
   const char* damaged = "cannot open the file (damaged or truncated?)";
   if (hdf5 < 0) fail_file(path, damaged);
   if (access == Access::read) {
-    const hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (id < 0) fail_file(path, damaged);
     return Hdf5File(path, Hdf5Handle(id, H5Fclose), false);
   }
-  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  hid_t id = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   for (int attempt = 1; attempt < kLockAttempts && id < 0; ++attempt) {
     std::this_thread::sleep_for(kLockWait);
-    id = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    id = H5Fopen(file.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   }
   if (id < 0) {
     Hdf5Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
     if (!fapl.valid()) fail_file(path, "cannot create a file access property list");
     if (H5Pset_file_locking(fapl.get(), false, true) < 0) fail_file(path, "cannot disable file locking");
-    id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get());
+    id = H5Fopen(file.c_str(), H5F_ACC_RDWR, fapl.get());
     if (id < 0) fail_file(path, "cannot open file for writing");
     static std::once_flag warned;
     std::call_once(warned, [&] {

@@ -62,20 +62,21 @@ struct Hdf5Attributes {
 class Hdf5File {
  public:
   enum class Access { read, write };
-  // Creates (truncates) the file.
-  static Hdf5File create(const std::string& path);
+  // Creates (truncates) the file. shown_as: the name its messages give it instead of `path` (the
+  // run file that a side copy will replace, solver/side_file.hpp).
+  static Hdf5File create(const std::string& path, const std::string& shown_as = "");
   // Opens an existing file. A missing file, a file that is not HDF5, and a damaged one (e.g.
   // truncated) each get their own message. For writing, a reader holding HDF5's file lock (h5py,
   // a plotting script) is waited for up to ~3 s, then the file is opened without the lock (with a
   // warning once per process; the reader may see a changing file, the run is unaffected).
-  static Hdf5File open(const std::string& path, Access access);
+  static Hdf5File open(const std::string& path, Access access, const std::string& shown_as = "");
 
   Hdf5File(Hdf5File&&) noexcept = default;
   Hdf5File& operator=(Hdf5File&&) noexcept = default;
 
   // Flushes (when writable) and closes, checked. Without it the destructor closes unchecked.
   void close();
-  const std::string& path() const { return path_; }
+  const std::string& path() const { return path_; }  // as shown in messages
 
   // Does the object exist? Missing intermediate groups give false, not an error.
   bool exists(const std::string& object) const;

@@ -1,15 +1,20 @@
 // HDF5 run-file writer. See hdf5_writer.hpp for the layout.
 //
-// Every public call runs one session on the HDF5 layer: open the file, do the work, flush, close
-// (Hdf5File::close(), checked). An exception closes whatever is still open.
+// Every public call runs in a session (its own, or the Batch it is called in): a side copy of the
+// file with room reserved (solver/side_file.hpp), opened on the HDF5 layer, written, closed
+// (Hdf5File::close(), checked) and renamed over the file. An exception closes whatever is still
+// open and removes the side copy.
 #include "solver/hdf5_writer.hpp"
 
 #include <algorithm>
+#include <filesystem>
 #include <limits>
+#include <optional>
 #include <string_view>
 
 #include "solver/hdf5_file.hpp"
 #include "solver/run_file_schema.hpp"
+#include "solver/side_file.hpp"
 
 namespace fvpm {
 namespace {
@@ -37,20 +42,100 @@ void write_field(Hdf5File& f, const std::string& dataset, const Field& field) {
 
 std::string series_path(const std::string& name) { return std::string(kSeriesGroup) + "/" + name; }
 
+// Room reserved beyond the copy for a session: what the previous one added plus this margin
+// (metadata, a first session).
+constexpr std::uintmax_t kReserveMargin = 64 * 1024;
+
+std::uintmax_t size_of(const std::string& path) {
+  std::error_code ec;
+  const std::uintmax_t n = std::filesystem::file_size(path, ec);
+  return ec ? 0 : n;
+}
+
 }  // namespace
+
+// ---- sessions ----
+
+struct RunWriter::Session {
+  explicit Session(const std::string& target) : side(target) {}
+  SideFile side;
+  std::optional<Hdf5File> file;  // destroyed (closed) before the side copy is removed
+  std::uintmax_t size_before = 0;
+  std::size_t rows_before = 0;   // the writer's state to restore if the session is dropped
+  std::vector<std::string> names_before;
+};
+
+RunWriter::RunWriter(RunWriter&&) noexcept = default;
+RunWriter::~RunWriter() = default;
+
+void RunWriter::open_session() {
+  // A file that has gone (removed by someone) is an error, not a fresh start: the copy fails.
+  auto s = std::make_unique<Session>(path_);
+  s->side.prepare(last_growth_ + kReserveMargin, true);
+  s->size_before = size_of(path_);
+  s->file.emplace(Hdf5File::open(s->side.path(), Hdf5File::Access::write, path_));
+  s->rows_before = rows_;
+  s->names_before = series_names_;
+  session_ = std::move(s);
+}
+
+void RunWriter::commit_session() {
+  try {
+    session_->file->close();
+    const std::uintmax_t after = size_of(session_->side.path());
+    session_->side.publish();
+    last_growth_ = after > session_->size_before ? after - session_->size_before : 0;
+    session_.reset();
+  } catch (...) {
+    drop_session();
+    throw;
+  }
+}
+
+void RunWriter::drop_session() noexcept {
+  if (!session_) return;
+  rows_ = session_->rows_before;
+  series_names_ = std::move(session_->names_before);
+  session_.reset();
+}
+
+Hdf5File& RunWriter::file() { return *session_->file; }
+
+RunWriter::Batch::Batch(RunWriter& writer) : writer_(writer), owner_(!writer.session_) {
+  if (owner_) writer_.open_session();
+}
+
+RunWriter::Batch::~Batch() {
+  if (owner_ && !done_) writer_.drop_session();
+}
+
+void RunWriter::Batch::commit() {
+  if (!owner_ || done_) return;
+  done_ = true;
+  writer_.commit_session();
+}
+
+// ---- the calls ----
 
 RunWriter::RunWriter(std::string path, const std::vector<std::pair<std::string, std::string>>& root_attributes)
     : path_(std::move(path)) {
-  Hdf5File f = Hdf5File::create(path_);
+  // Created on the side copy and renamed into place: an existing file of that name is replaced
+  // only once the new one is complete.
+  auto s = std::make_unique<Session>(path_);
+  s->side.prepare(0, false);
+  s->file.emplace(Hdf5File::create(s->side.path(), path_));
+  session_ = std::move(s);
+  Hdf5File& f = file();
   for (const auto& [name, value] : root_attributes) f.set_attribute("/", name, value);
   f.create_group(std::string(kSnapshotsGroup));
   f.create_group(std::string(kSeriesGroup));
-  f.close();
+  commit_session();
 }
 
 RunWriter::RunWriter(std::string path, Continue keep) : path_(std::move(path)) {
   if (keep.outputs < 1) fail_early(path_, "a continued run must keep at least its first output");
-  Hdf5File f = Hdf5File::open(path_, Hdf5File::Access::write);
+  Batch batch(*this);
+  Hdf5File& f = file();
   for (const std::string_view group : {kSnapshotsGroup, kProfilesGroup})
     for (const std::string& name : f.links(std::string(group)))
       if (output_index(name) >= keep.outputs) f.remove(std::string(group) + "/" + name);
@@ -62,20 +147,22 @@ RunWriter::RunWriter(std::string path, Continue keep) : path_(std::move(path)) {
     if (n > keep.series_rows) f.truncate_series(ds, keep.series_rows);
     series_names_.push_back(name);
   }
-  f.close();
   rows_ = keep.series_rows;
+  batch.commit();
 }
 
 void RunWriter::set_root_attribute(const std::string& name, const std::string& value) {
-  Hdf5File f = Hdf5File::open(path_, Hdf5File::Access::write);
+  Batch batch(*this);
+  Hdf5File& f = file();
   f.set_attribute("/", name, value);
-  f.close();
+  batch.commit();
 }
 
 void RunWriter::set_root_attribute(const std::string& name, double value) {
-  Hdf5File f = Hdf5File::open(path_, Hdf5File::Access::write);
+  Batch batch(*this);
+  Hdf5File& f = file();
   f.set_attribute("/", name, value);
-  f.close();
+  batch.commit();
 }
 
 void RunWriter::write_snapshot(int index, double time, const std::vector<Field>& fields,
@@ -94,13 +181,14 @@ void RunWriter::write_snapshot(int index, double time, const std::vector<Field>&
       fail_early(path_, "invalid snapshot attribute name '" + attribute.first + "'");
   const std::string group = output_group(kSnapshotsGroup, index);
 
-  Hdf5File f = Hdf5File::open(path_, Hdf5File::Access::write);
+  Batch batch(*this);
+  Hdf5File& f = file();
   f.remove(group);
   f.create_group(group);
   f.set_attribute(group, "time", time);
   for (const auto& [name, value] : attributes) f.set_attribute(group, name, value);
   for (const Field& field : fields) write_field(f, group + "/" + field.name, field);
-  f.close();
+  batch.commit();
 }
 
 void RunWriter::append_series(const std::vector<std::pair<std::string, double>>& values) {
@@ -118,7 +206,8 @@ void RunWriter::append_series(const std::vector<std::pair<std::string, double>>&
     return nan;
   };
 
-  Hdf5File f = Hdf5File::open(path_, Hdf5File::Access::write);
+  Batch batch(*this);
+  Hdf5File& f = file();
   // Known series: grow to the new length (absolute, so a retried call after a failure is
   // harmless) and write this row's value, or NaN if the name is absent from this call.
   for (const std::string& name : series_names_) f.write_series_element(series_path(name), new_length, row, value_of(name));
@@ -128,9 +217,9 @@ void RunWriter::append_series(const std::vector<std::pair<std::string, double>>&
     std::vector<double> column(new_length, nan);
     column.back() = value;
     f.create_series(series_path(name), column);
-    series_names_.push_back(name);  // exists in the file from now on, even if a later step fails
+    series_names_.push_back(name);  // (restored if the session is dropped)
   }
-  f.close();
+  batch.commit();
   rows_ = new_length;
 }
 
@@ -146,13 +235,14 @@ void RunWriter::write_dataset(const std::string& path, const Field& field) {
   if (!valid) fail_early(path_, "invalid dataset path '" + path + "' (must be absolute, e.g. /group/name)");
   check_field(path_, "dataset '" + path + "'", field);
 
-  Hdf5File f = Hdf5File::open(path_, Hdf5File::Access::write);
+  Batch batch(*this);
+  Hdf5File& f = file();
   if (f.exists(path)) {
     if (!f.is_dataset(path)) f.fail(path, "exists and is not a dataset; refusing to replace it");
     f.remove(path);
   }
   write_field(f, path, field);
-  f.close();
+  batch.commit();
 }
 
 }  // namespace fvpm

@@ -7,17 +7,24 @@
 //   /<group>/<name>  free-form datasets via write_dataset() (e.g. /profiles)
 //   Snapshot groups may carry further numeric attributes (write_snapshot()'s attributes).
 //
-// Crash safety: the file is opened, written, flushed and closed inside every call,
-// so a process killed between calls leaves a readable file holding every completed
-// output. Errors throw Hdf5Error (a std::runtime_error) naming the file and the object.
+// Crash safety: the file is never modified in place. Each write session (one call, or every call
+// made while a Batch lives, e.g. everything of one output) runs on a side copy "<file>.part"
+// (solver/side_file.hpp) with room reserved for it beforehand, and is published by renaming
+// the copy over the file once HDF5 has closed it. A process killed at any moment, a full disk
+// or any other write failure therefore leaves the file as the last completed session left it:
+// an HDF5 file closed by HDF5 holding every completed output. Errors throw (Hdf5Error or
+// std::runtime_error) naming the file and the object; the session's changes are then dropped.
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 namespace fvpm {
+
+class Hdf5File;
 
 struct Field {
   std::string name;
@@ -61,10 +68,37 @@ class RunWriter {
   const std::string& path() const { return path_; }
   std::size_t series_length() const { return rows_; }
 
+  // Groups the writer's calls made while it lives into one session (one copy, one rename):
+  // commit() publishes them; leaving without commit() (an exception) drops them, and the file
+  // is as it was before the batch. Nested batches join the outer one.
+  class Batch {
+   public:
+    explicit Batch(RunWriter& writer);
+    ~Batch();
+    Batch(const Batch&) = delete;
+    Batch& operator=(const Batch&) = delete;
+    void commit();
+
+   private:
+    RunWriter& writer_;
+    bool owner_, done_ = false;
+  };
+
+  RunWriter(RunWriter&&) noexcept;
+  ~RunWriter();
+
  private:
+  struct Session;
+  void open_session();
+  void commit_session();
+  void drop_session() noexcept;
+  Hdf5File& file();
+
   std::string path_;
   std::size_t rows_ = 0;
   std::vector<std::string> series_names_;
+  std::unique_ptr<Session> session_;
+  std::uintmax_t last_growth_ = 0;  // bytes the last session added: the next one's reserve
 };
 
 }  // namespace fvpm
