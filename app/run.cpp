@@ -97,6 +97,7 @@ constexpr double kProgressSecondsTty = 0.5;
 constexpr double kProgressSecondsLog = 30.0;
 constexpr int kProgressWidth = 100;
 constexpr std::size_t kHostNameLength = 256;
+constexpr std::uintmax_t kSeriesBytesPerRow = 2048;  // ~100 series of 8 bytes, with HDF5's overhead
 
 std::string host_name() {
   char host[kHostNameLength] = {0};
@@ -117,7 +118,7 @@ class RunFileOutput final : public RunHooks {
         t_start_(sim.solver->time()), steps_start_(sim.solver->steps()) {}
 
   void output(const OutputEvent& e) override {
-    RunWriter::Batch batch(writer_);  // the whole output is published at once, or not at all
+    RunWriter::Batch batch(writer_, output_bytes());  // the whole output is published at once, or not at all
     write_pending_rows();
     writer_.append_series(output_series(sim_));
     if (sim_.settings.snapshots || e.kind != OutputEvent::Kind::interval)
@@ -132,6 +133,14 @@ class RunFileOutput final : public RunHooks {
   // Rows between outputs are kept until the next output's session (each session copies the
   // file). A kill loses none that resume would keep: it drops the rows after the last snapshot.
   void series_row() override { pending_rows_.push_back(output_series(sim_)); }
+  // An output's size, roughly: a snapshot, the profiles and the series rows (doubles).
+  std::uintmax_t output_bytes() const {
+    std::uintmax_t values = 0;
+    for (const SnapshotField& f : snapshot_fields()) values += std::uintmax_t(f.components) * sim_.solver->size();
+    for (const ProbeLine& line : sim_.flow_case->probe_lines()) values += 2 * std::uintmax_t(line.points.cols());
+    values += kSeriesBytesPerRow / sizeof(double) * (pending_rows_.size() + 1);
+    return values * sizeof(double);
+  }
   void write_pending_rows() {
     for (const SeriesRow& row : pending_rows_) writer_.append_series(row);
     pending_rows_.clear();

@@ -17,11 +17,16 @@ constexpr hsize_t kSeriesChunk = 256;
 constexpr int kLockAttempts = 30;
 constexpr std::chrono::milliseconds kLockWait{100};
 
-// Turns off HDF5's automatic printing of its error stack (once per process): errors are reported
-// through Hdf5Error instead.
+// Once per process, before the first other HDF5 call: no clean-up of HDF5 at exit (after a write
+// that failed, e.g. on a full disk, HDF5 1.10 cannot close that file, and its exit handler then
+// crashes in H5F__close_cb; every file fvpm opens is closed, or dropped, by its Handle anyway),
+// and no automatic printing of HDF5's error stack (errors are reported through Hdf5Error).
 void silence_hdf5_errors() {
   static std::once_flag once;
-  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+  std::call_once(once, [] {
+    H5dont_atexit();  // fails harmlessly if the library is already initialised (e.g. by h5py)
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  });
 }
 
 // Description of the innermost entry of the current HDF5 error stack ("" if none).

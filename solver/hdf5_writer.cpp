@@ -42,8 +42,8 @@ void write_field(Hdf5File& f, const std::string& dataset, const Field& field) {
 
 std::string series_path(const std::string& name) { return std::string(kSeriesGroup) + "/" + name; }
 
-// Room reserved beyond the copy for a session: what the previous one added plus this margin
-// (metadata, a first session).
+// Room reserved beyond the copy for a session: the larger of what the previous one added and
+// what the caller expects, plus this margin (metadata).
 constexpr std::uintmax_t kReserveMargin = 64 * 1024;
 
 std::uintmax_t size_of(const std::string& path) {
@@ -68,10 +68,10 @@ struct RunWriter::Session {
 RunWriter::RunWriter(RunWriter&&) noexcept = default;
 RunWriter::~RunWriter() = default;
 
-void RunWriter::open_session() {
+void RunWriter::open_session(std::uintmax_t expected_bytes) {
   // A file that has gone (removed by someone) is an error, not a fresh start: the copy fails.
   auto s = std::make_unique<Session>(path_);
-  s->side.prepare(last_growth_ + kReserveMargin, true);
+  s->side.prepare(std::max(last_growth_, expected_bytes) + kReserveMargin, true);
   s->size_before = size_of(path_);
   s->file.emplace(Hdf5File::open(s->side.path(), Hdf5File::Access::write, path_));
   s->rows_before = rows_;
@@ -101,8 +101,9 @@ void RunWriter::drop_session() noexcept {
 
 Hdf5File& RunWriter::file() { return *session_->file; }
 
-RunWriter::Batch::Batch(RunWriter& writer) : writer_(writer), owner_(!writer.session_) {
-  if (owner_) writer_.open_session();
+RunWriter::Batch::Batch(RunWriter& writer, std::uintmax_t expected_bytes)
+    : writer_(writer), owner_(!writer.session_) {
+  if (owner_) writer_.open_session(expected_bytes);
 }
 
 RunWriter::Batch::~Batch() {
@@ -181,7 +182,9 @@ void RunWriter::write_snapshot(int index, double time, const std::vector<Field>&
       fail_early(path_, "invalid snapshot attribute name '" + attribute.first + "'");
   const std::string group = output_group(kSnapshotsGroup, index);
 
-  Batch batch(*this);
+  std::uintmax_t bytes = 0;
+  for (const Field& field : fields) bytes += field.rows * field.cols * sizeof(double);
+  Batch batch(*this, bytes);
   Hdf5File& f = file();
   f.remove(group);
   f.create_group(group);

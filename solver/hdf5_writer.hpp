@@ -70,10 +70,12 @@ class RunWriter {
 
   // Groups the writer's calls made while it lives into one session (one copy, one rename):
   // commit() publishes them; leaving without commit() (an exception) drops them, and the file
-  // is as it was before the batch. Nested batches join the outer one.
+  // is as it was before the batch. Nested batches join the outer one. expected_bytes: what the
+  // batch will add at most, as far as the caller knows (the room reserved is the larger of it and
+  // what the previous session added, plus a margin).
   class Batch {
    public:
-    explicit Batch(RunWriter& writer);
+    explicit Batch(RunWriter& writer, std::uintmax_t expected_bytes = 0);
     ~Batch();
     Batch(const Batch&) = delete;
     Batch& operator=(const Batch&) = delete;
@@ -89,7 +91,7 @@ class RunWriter {
 
  private:
   struct Session;
-  void open_session();
+  void open_session(std::uintmax_t expected_bytes);
   void commit_session();
   void drop_session() noexcept;
   Hdf5File& file();

@@ -2,14 +2,22 @@
 // reason, nothing written), a normal run and a breakdown (exit 3, outputs kept).
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <sys/mount.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <string>
 
 #include "test_paths.hpp"
@@ -532,4 +540,123 @@ TEST_F(Cli, ResumeNamesDamagedAndForeignFiles) {
     EXPECT_NE(r.output.find(b.file + ": "), std::string::npos) << r.output;
     EXPECT_NE(r.output.find(b.reason), std::string::npos) << r.output;
   }
+}
+
+namespace {
+
+// A tmpfs mounted on a folder for one test (we run as root in CI; elsewhere the test is skipped
+// with the reason), unmounted when it goes out of scope.
+class Tmpfs {
+ public:
+  Tmpfs(const fs::path& where, const std::string& options, unsigned long flags = 0) : where_(where) {
+    fs::create_directories(where_);
+    if (::mount("tmpfs", where_.c_str(), "tmpfs", flags, options.c_str()) == 0) mounted_ = true;
+    else why_ = "cannot mount a tmpfs on " + where_.string() + ": " + std::strerror(errno);
+  }
+  ~Tmpfs() {
+    if (mounted_) ::umount2(where_.c_str(), MNT_DETACH);
+  }
+  bool mounted() const { return mounted_; }
+  const std::string& why() const { return why_; }
+  bool remount_read_only() {
+    return ::mount("tmpfs", where_.c_str(), "tmpfs", MS_REMOUNT | MS_RDONLY, nullptr) == 0;
+  }
+
+ private:
+  fs::path where_;
+  bool mounted_ = false;
+  std::string why_;
+};
+
+std::size_t snapshot_count(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return 0;
+  H5G_info_t info{};
+  const hid_t g = H5Gopen2(f, "/snapshots", H5P_DEFAULT);
+  if (g >= 0) H5Gget_info(g, &info);
+  if (g >= 0) H5Gclose(g);
+  H5Fclose(f);
+  return static_cast<std::size_t>(info.nlinks);
+}
+
+std::vector<std::string> folder_listing(const fs::path& folder) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(folder)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+}  // namespace
+
+TEST_F(Cli, UnwritableOutputFolderExitsWith1NamingTheFileAndKeepsTheRunFile) {
+  // Root ignores permission bits, so as root the folder is a read-only tmpfs; otherwise mode 0555.
+  const fs::path ro = dir / "ro";
+  std::optional<Tmpfs> fs_ro;
+  if (::geteuid() == 0) {
+    fs_ro.emplace(ro, "size=64k", MS_RDONLY);
+    if (!fs_ro->mounted()) GTEST_SKIP() << fs_ro->why();
+  } else {
+    fs::create_directories(ro);
+    fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                            fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
+  }
+  const std::string args = " --set discretisation.nx=16 --set time.output_interval=0.01 --quiet --out ";
+  const std::string target = (ro / "out.h5").string();
+  auto r = run("run " + case_file() + " --set time.end=0.02" + args + target);
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find(target + ": "), std::string::npos) << r.output;
+  EXPECT_TRUE(r.output.find("Read-only file system") != std::string::npos ||
+              r.output.find("Permission denied") != std::string::npos)
+      << r.output;
+  EXPECT_TRUE(folder_listing(ro).empty());
+
+  // A run file in a folder that has become unwritable: resume fails (exit 1), the file unchanged.
+  const fs::path rw = dir / "rw";
+  std::optional<Tmpfs> fs_rw;
+  if (::geteuid() == 0) {
+    fs_rw.emplace(rw, "size=1m");
+    if (!fs_rw->mounted()) GTEST_SKIP() << fs_rw->why();
+  } else {
+    fs::create_directories(rw);
+  }
+  const std::string file = (rw / "out.h5").string();
+  ASSERT_EQ(run("run " + case_file() + " --set time.end=0.02" + args + file).status, 0);
+  const auto before = all_datasets(file);
+  if (fs_rw) ASSERT_TRUE(fs_rw->remount_read_only()) << std::strerror(errno);
+  else fs::permissions(rw, fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write,
+                       fs::perm_options::remove);
+  r = run("resume " + file + " --set time.end=0.04");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find(file + ": "), std::string::npos) << r.output;
+  EXPECT_EQ(all_datasets(file), before);
+  EXPECT_EQ(folder_listing(rw), std::vector<std::string>{"out.h5"});
+  if (!fs_rw) fs::permissions(rw, fs::perms::owner_all);
+}
+
+TEST_F(Cli, FullDiskMidRunExitsWith1AndEveryWrittenOutputStaysReadableAndResumable) {
+  // A 1 MiB tmpfs fills up after about ten of the 51 outputs (each output copies the file; see
+  // solver/side_file.hpp): exit 1 naming the file, no side copy left, the file readable with the
+  // outputs completed so far, and (moved to a disk with room) resumed to the very same end state.
+  const fs::path small = dir / "small";
+  Tmpfs tmpfs(small, "size=1m");
+  if (!tmpfs.mounted()) GTEST_SKIP() << tmpfs.why();
+  const std::string args = " --set discretisation.nx=16 --set time.end=0.05 --set time.output_interval=0.001"
+                           " --quiet --out ";
+  const std::string whole = (dir / "whole.h5").string(), full = (small / "out.h5").string(),
+                    moved = (dir / "moved.h5").string();
+  ASSERT_EQ(run("run " + case_file() + args + whole).status, 0);
+  const auto r = run("run " + case_file() + args + full);
+  EXPECT_EQ(r.status, 1) << r.output;  // (not a crash in HDF5's exit handlers: that would be -1)
+  EXPECT_NE(r.output.find(full + ": "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("No space left on device"), std::string::npos) << r.output;
+  EXPECT_EQ(folder_listing(small), std::vector<std::string>{"out.h5"});
+  const std::size_t kept = snapshot_count(full);
+  EXPECT_GE(kept, 2u);
+  EXPECT_LT(kept, 51u);
+  fs::copy_file(full, moved);
+  const auto resumed = run("resume " + moved);
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("from output " + std::to_string(kept - 1)), std::string::npos) << resumed.output;
+  expect_identical(whole, moved);
 }
