@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <sys/mount.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -11,6 +12,7 @@
 #include <cstdint>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -524,3 +526,62 @@ TEST_F(Hdf5WriterTest, AReaderHoldingTheFileOpenDoesNotStopTheWriter) {
 }
 
 }  // namespace
+
+TEST_F(Hdf5WriterTest, AWriteThatFailsInsideHdf5LeavesTheFileAsItWasAndTheProcessExitsCleanly) {
+  // Datasets larger than the room reserved for their session (write_dataset() gets no size hint)
+  // on a 256 KiB tmpfs: HDF5 itself runs into the full disk. The call throws naming the file,
+  // the file keeps what the earlier sessions wrote, no side copy is left, and the process exits
+  // normally (HDF5 1.10's exit handler used to crash on the file it could not close).
+  const fs::path small = dir_ / "small";
+  fs::create_directories(small);
+  if (::mount("tmpfs", small.c_str(), "tmpfs", 0, "size=256k") != 0)
+    GTEST_SKIP() << "cannot mount a tmpfs on " << small << ": " << std::strerror(errno);
+  struct Unmount {
+    const fs::path& p;
+    ~Unmount() { ::umount2(p.c_str(), MNT_DETACH); }
+  } unmount{small};
+  const std::string path = (small / "run.h5").string();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0) << "fork failed";
+  if (pid == 0) {
+    int code = 0;
+    try {
+      RunWriter w(path, {{"status", "running"}});
+      const std::vector<double> a = {1.0, 2.0, 3.0};
+      w.write_snapshot(0, 0.0, {{"a", a.data(), 3, 1}});
+      w.append_series({{"t", 0.0}});
+      // A snapshot of 4096 particles (64 KiB per field, 10 fields) in a batch opened without a
+      // size hint: HDF5 fails while closing one of the datasets, as on a real full disk.
+      const std::vector<double> part(8192, 1.0);
+      std::vector<Field> fields;
+      for (int k = 0; k < 10; ++k) fields.push_back({"f" + std::to_string(k), part.data(), 4096, 2});
+      try {
+        RunWriter::Batch batch(w);
+        std::vector<std::pair<std::string, double>> row;
+        for (int k = 0; k < 40; ++k) row.push_back({"s" + std::to_string(k), 1.0});
+        w.append_series(row);
+        w.write_snapshot(1, 0.5, fields, {{"step", 3.0}});
+        batch.commit();
+        code = 5;  // no error
+      } catch (const std::runtime_error& e) {
+        const std::string m = e.what();
+        if (m.find(path + ": ") == std::string::npos || m.find("No space left on device") == std::string::npos)
+          code = 6;
+      }
+      if (w.series_length() != 1) code = 7;  // the dropped session's row is forgotten too
+    } catch (...) {
+      code = 8;
+    }
+    std::exit(code);  // the normal exit path, with every exit handler
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "child killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  ASSERT_EQ(WEXITSTATUS(status), 0) << "5: no error, 6: message without the file or reason, 7: rows, 8: other";
+  EXPECT_FALSE(fs::exists(path + ".part"));
+  auto f = open_file(path);
+  EXPECT_EQ(read_string_attr(f, "/", "status").value, "running");
+  expect_values(read_dataset(f, "/snapshots/000000/a").values, {1.0, 2.0, 3.0}, "s0/a");
+  expect_values(read_dataset(f, "/series/t").values, {0.0}, "t");
+  EXPECT_LE(H5Lexists(f, "/big", H5P_DEFAULT), 0);
+}
