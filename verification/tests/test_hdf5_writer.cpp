@@ -554,11 +554,11 @@ TEST_F(Hdf5WriterTest, AWriteThatFailsInsideHdf5LeavesTheFileAsItWasAndTheProces
       // size hint: HDF5 fails while closing one of the datasets, as on a real full disk.
       const std::vector<double> part(8192, 1.0);
       std::vector<Field> fields;
-      for (int k = 0; k < 10; ++k) fields.push_back({"f" + std::to_string(k), part.data(), 4096, 2});
+      for (char k = '0'; k <= '9'; ++k) fields.push_back({std::string("f") + k, part.data(), 4096, 2});
       try {
         RunWriter::Batch batch(w);
         std::vector<std::pair<std::string, double>> row;
-        for (int k = 0; k < 40; ++k) row.push_back({"s" + std::to_string(k), 1.0});
+        for (int k = 0; k < 40; ++k) row.push_back({std::string(1, char('a' + k % 26)) + char('a' + k / 26), 1.0});
         w.append_series(row);
         w.write_snapshot(1, 0.5, fields, {{"step", 3.0}});
         batch.commit();
