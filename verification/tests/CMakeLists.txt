@@ -51,6 +51,11 @@ foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_me
     ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
 endforeach()
 
+# Runs SIGKILLed at 24+ seeded random moments (many inside output writes): each file opens with h5py
+# and resumes bit for bit (issue 19 item 4). About 20 s.
+add_test(NAME kills COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_kills.py)
+set_tests_properties(kills PROPERTIES LABELS unit TIMEOUT ${FVPM_TIMEOUT_unit} ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
+
 fvpm_test(test_geometry unit test_geometry.cpp)
 fvpm_test(test_segment_grid unit test_segment_grid.cpp)
 fvpm_test(test_neighbour_search unit test_neighbour_search.cpp)
