@@ -357,6 +357,7 @@ struct ResumePoint {
   std::size_t series_rows = 0;
   RestartPoint restart;
   std::vector<std::string> notes;  // fallbacks for older files (the continuation is then not bit-identical)
+  bool finished = false;  // a killed run that had written its last output: only its end to record
 };
 
 class SnapshotReader {
@@ -470,7 +471,10 @@ ResumePoint read_resume_point(const std::string& file, const RunFile& rf, const 
   if (p.snapshot < 0) throw ResumeError(file + ": no snapshot to continue from");
   const Snapshot snap = read_snapshot(file, p.snapshot);
   p.restart.t = snap.attributes.at("time");
-  if (p.restart.t >= end - eps)
+  // Killed after its last output but before it recorded its end (status still running): the
+  // run is complete, only the end is left to record.
+  p.finished = p.restart.t >= end - eps && rf.text_or("status", "") == "running";
+  if (p.restart.t >= end - eps && !p.finished)
     throw ResumeError(file + ": the last snapshot is at t = " + std::to_string(p.restart.t / ts) +
                       ", not before time.end = " + std::to_string(end / ts) + " (set a later one with --set time.end=...)");
   const SnapshotReader reader(file, snap, N);
@@ -498,6 +502,19 @@ int continue_run(const std::string& file, const RunFile& rf, Simulation& sim, co
       std::fprintf(stderr, "fvpm: note: %s; not bit-identical to an uninterrupted run\n", n.c_str());
   }
   return advance(sim, writer, p.snapshot + 1, file, quiet, rf.number_or("wall_time", 0.0));
+}
+
+// Records the end of a killed run that had written its last output (exit status 0).
+int finish_run(const std::string& file, const RunFile& rf, Simulation& sim, const ResumePoint& p, bool quiet) {
+  RunWriter writer(file, RunWriter::Continue{p.snapshot + 1, p.series_rows});
+  RunWriter::Batch batch(writer);
+  record_run_end(writer, sim, rf.number_or("wall_time", 0.0), quiet);
+  writer.set_root_attribute("status", "completed");
+  batch.commit();
+  if (!quiet)
+    std::fprintf(stderr, "fvpm: %s had written its last output (t = %.6g) when it was stopped; marked completed\n",
+                 file.c_str(), sim.solver->time() / sim.flow_case->time_scale());
+  return kExitOk;
 }
 
 int report_bad_input(const std::string& message) {
@@ -529,6 +546,7 @@ int resume_command(const ResumeCommand& cmd) {
     return report_bad_input(e.what());
   }
   try {
+    if (point.finished) return finish_run(file, rf, sim, point, cmd.quiet);
     return continue_run(file, rf, sim, point, cmd.quiet);
   } catch (const std::exception& e) {
     return report_runtime_error(e);

@@ -660,3 +660,18 @@ TEST_F(Cli, FullDiskMidRunExitsWith1AndEveryWrittenOutputStaysReadableAndResumab
   EXPECT_NE(resumed.output.find("from output " + std::to_string(kept - 1)), std::string::npos) << resumed.output;
   expect_identical(whole, moved);
 }
+
+TEST_F(Cli, ResumeOfARunKilledAfterItsLastOutputRecordsItsEnd) {
+  // Killed between its last output and recording its end (the kill test meets this): status still
+  // running, the last snapshot at time.end. Resume marks it completed (exit 0), data unchanged.
+  ASSERT_EQ(run("run " + case_file() + " --set discretisation.nx=16 --set time.end=0.02 --quiet --out " + out()).status, 0);
+  const auto before = all_datasets(out());
+  set_string_attribute(out(), "status", "running");
+  auto r = run("resume " + out());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("marked completed"), std::string::npos) << r.output;
+  EXPECT_EQ(all_datasets(out()), before);
+  r = run("resume " + out());  // now completed: nothing to continue without a later time.end
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("not before time.end"), std::string::npos) << r.output;
+}
