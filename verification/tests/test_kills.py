@@ -4,8 +4,9 @@ A short Taylor-Green run with an output every 0.001 (51 outputs in about 0.4 s, 
 writing) is killed at a random moment; then the killed file must open with h5py, `fvpm resume`
 must continue it, and the resumed run's last snapshot (every dataset and attribute) and its
 /series/ must equal an uninterrupted run's bit for bit. A kill before the first snapshot leaves
-either no file or one that resume refuses with exit 2 ("no snapshot"); such kills are counted
-but do not count towards the required number.
+either no file or one that resume refuses with exit 2 ("no snapshot"), and a kill while the
+process exits finds a completed file (checked against the uninterrupted run too); such kills are
+counted but do not count towards the required number.
 
 ctest `kills` (verification/tests/CMakeLists.txt) runs it with pytest. As a script it measures
 another executable (e.g. a build of an older commit) without asserting:
@@ -72,6 +73,10 @@ def kill_once(binary, out, delay):
     return True
 
 
+COMPLETED = "completed before the kill (killed while exiting)"
+NOT_LANDED = ("no file (killed before it was created)", "before the first snapshot", COMPLETED)
+
+
 def classify(binary, killed, whole_snap, whole_series, ref_last):
     """Outcome of one killed file: 'survived' or the first thing that went wrong."""
     if not os.path.exists(killed):
@@ -79,9 +84,13 @@ def classify(binary, killed, whole_snap, whole_series, ref_last):
     try:
         with h5py.File(killed, "r") as f:
             n_snap = len(f["/snapshots"])
-            f.attrs["status"]
+            status = f.attrs["status"]
     except Exception as e:  # noqa: BLE001 (any failure to read is the outcome measured)
         return "h5py cannot read it (%s)" % type(e).__name__
+    if status == "completed":  # killed while exiting, after the run had recorded its end
+        same = last_snapshot(killed) == ref_last and datasets(killed, ref_last) == whole_snap \
+            and datasets(killed, "/series") == whole_series
+        return COMPLETED if same else "completed before the kill, but differs"
     r = subprocess.run([binary, "resume", killed, "--quiet"], capture_output=True, text=True)
     if n_snap == 0:
         return "before the first snapshot" if r.returncode == 2 and "no snapshot" in r.stderr \
@@ -99,9 +108,11 @@ def classify(binary, killed, whole_snap, whole_series, ref_last):
 
 def measure(binary, kills, seed, folder):
     whole = os.path.join(folder, "whole.h5")
-    t0 = time.monotonic()
-    subprocess.run([binary, "run", case_file(), *ARGS, "--out", whole], check=True)
-    duration = time.monotonic() - t0
+    duration = float("inf")
+    for _ in range(2):  # the first run is slower (cold caches): the kill window is the faster one
+        t0 = time.monotonic()
+        subprocess.run([binary, "run", case_file(), *ARGS, "--out", whole], check=True)
+        duration = min(duration, time.monotonic() - t0)
     ref_last = last_snapshot(whole)
     whole_snap, whole_series = datasets(whole, ref_last), datasets(whole, "/series")
     rng = random.Random(seed)
@@ -118,7 +129,7 @@ def measure(binary, kills, seed, folder):
             continue
         outcome = classify(binary, killed, whole_snap, whole_series, ref_last)
         outcomes[outcome] += 1
-        if outcome not in ("no file (killed before it was created)", "before the first snapshot"):
+        if outcome not in NOT_LANDED:
             landed += 1
     return outcomes, landed, duration
 
@@ -135,9 +146,7 @@ def test_killed_runs_open_and_resume_bit_for_bit():
         outcomes, landed, duration = measure(binary, KILLS, SEED, folder)
     report(outcomes, landed, duration)
     assert landed >= KILLS, outcomes
-    bad = {k: n for k, n in outcomes.items() if k not in (
-        "survived", "finished before the kill", "no file (killed before it was created)",
-        "before the first snapshot")}
+    bad = {k: n for k, n in outcomes.items() if k not in ("survived", "finished before the kill") + NOT_LANDED}
     assert not bad, outcomes
     assert outcomes["survived"] == landed
 
