@@ -109,8 +109,9 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 // The `fvpm run` / `fvpm resume` side of the run driver's schedule: every output appends a
 // /series/ row and writes the snapshot (at every output with output.snapshots, else at the first,
-// the end and a breakdown), the profiles, the void events and the wall time so far; a series row
-// between outputs appends to /series/ only. Prints the progress line after each step.
+// the end and a breakdown), the profiles, the void events and the wall time so far, all in one
+// write session (RunWriter::Batch); a series row between outputs is kept for the next output's
+// session. Prints the progress line after each step.
 class RunFileOutput final : public RunHooks {
  public:
   RunFileOutput(Simulation& sim, RunWriter& writer, bool quiet, double wall_before)
