@@ -100,6 +100,7 @@ constexpr double kProgressSecondsTty = 0.5;
 constexpr double kProgressSecondsLog = 30.0;
 constexpr int kProgressWidth = 100;
 constexpr std::size_t kHostNameLength = 256;
+constexpr std::uintmax_t kSeriesBytesPerRow = 2048;  // ~100 series of 8 bytes, with HDF5's overhead
 
 std::string host_name() {
   char host[kHostNameLength] = {0};
@@ -111,8 +112,9 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 // The `fvpm run` / `fvpm resume` side of the run driver's schedule: every output appends a
 // /series/ row and writes the snapshot (at every output with output.snapshots, else at the first,
-// the end and a breakdown), the profiles, the void events and the wall time so far; a series row
-// between outputs appends to /series/ only. Prints the progress line after each step.
+// the end and a breakdown), the profiles, the void events and the wall time so far, all in one
+// write session (RunWriter::Batch); a series row between outputs is kept for the next output's
+// session. Prints the progress line after each step.
 class RunFileOutput final : public RunHooks {
  public:
   RunFileOutput(Simulation& sim, RunWriter& writer, XdmfWriter& xdmf, bool quiet, double wall_before)
@@ -120,6 +122,8 @@ class RunFileOutput final : public RunHooks {
         t_start_(sim.solver->time()), steps_start_(sim.solver->steps()) {}
 
   void output(const OutputEvent& e) override {
+    RunWriter::Batch batch(writer_, output_bytes());  // the whole output is published at once, or not at all
+    write_pending_rows();
     writer_.append_series(output_series(sim_));
     if (sim_.settings.snapshots || e.kind != OutputEvent::Kind::interval)
       write_snapshot(writer_, e.index, sim_, e.correction_speed_bound);
@@ -128,9 +132,24 @@ class RunFileOutput final : public RunHooks {
     // The wall time so far: a killed run resumed later adds to it (the work after the last
     // output, which the resumed run repeats, is not counted).
     writer_.set_root_attribute("wall_time", wall_time());
-    xdmf_.update();  // RUN.xdmf beside RUN.h5 describes every snapshot written so far
+    batch.commit();
+    xdmf_.update();  // RUN.xdmf beside RUN.h5 describes every snapshot committed so far
   }
-  void series_row() override { writer_.append_series(output_series(sim_)); }
+  // Rows between outputs are kept until the next output's session (each session copies the
+  // file). A kill loses none that resume would keep: it drops the rows after the last snapshot.
+  void series_row() override { pending_rows_.push_back(output_series(sim_)); }
+  // An output's size, roughly: a snapshot, the profiles and the series rows (doubles).
+  std::uintmax_t output_bytes() const {
+    std::uintmax_t values = 0;
+    for (const SnapshotField& f : snapshot_fields()) values += std::uintmax_t(f.components) * sim_.solver->size();
+    for (const ProbeLine& line : sim_.flow_case->probe_lines()) values += 2 * std::uintmax_t(line.points.cols());
+    values += kSeriesBytesPerRow / sizeof(double) * (pending_rows_.size() + 1);
+    return values * sizeof(double);
+  }
+  void write_pending_rows() {
+    for (const SeriesRow& row : pending_rows_) writer_.append_series(row);
+    pending_rows_.clear();
+  }
   bool after_step() override {
     threads_.tick();
     if (!quiet_ && seconds_since(last_print_) > (tty_ ? kProgressSecondsTty : kProgressSecondsLog)) print_progress();
@@ -161,6 +180,7 @@ class RunFileOutput final : public RunHooks {
   Simulation& sim_;
   RunWriter& writer_;
   XdmfWriter& xdmf_;
+  std::vector<SeriesRow> pending_rows_;
   ThreadGovernor threads_;
   bool quiet_, tty_;
   double wall_before_, t_start_;
@@ -225,13 +245,17 @@ int advance(Simulation& sim, RunWriter& writer, int outputs_written, const std::
   const DriverResult result = driver.run(hooks);
   hooks.clear_progress();
   const double segment = hooks.segment_seconds();
+  RunWriter::Batch batch(writer);
+  hooks.write_pending_rows();  // (none: the driver ends on an output)
   record_run_end(writer, sim, wall_before + segment, quiet);
   if (!result.health.ok) {
     const int status = report_breakdown(writer, sim, result.health, driver.outputs_written(), out);
+    batch.commit();
     xdmf.update();
     return status;
   }
   writer.set_root_attribute("status", "completed");
+  batch.commit();
   xdmf.update();
   if (!quiet) print_summary(sim, segment, hooks.steps_start(), wall_before + segment, out);
   return kExitOk;
@@ -259,6 +283,7 @@ RunWriter create_run_file(const std::string& out, const Simulation& sim, const s
                          {"case_file", sim.config.resolved_text()},
                          {"case_path", case_path},
                          {"status", "running"}});
+  RunWriter::Batch batch(writer);
   writer.set_root_attribute("time_scale", sim.flow_case->time_scale());
   writer.set_root_attribute("dx", s.dx());
   writer.set_root_attribute("reference_velocity", s.reference_velocity());
@@ -268,6 +293,7 @@ RunWriter create_run_file(const std::string& out, const Simulation& sim, const s
   writer.set_root_attribute("gravity", sim.flow_case->body_force(0.0).norm());
   writer.set_root_attribute("support_radius", 2.0 * s.smoothing_length());  // R = 2h (top-hat radius)
   mark_writer(writer);
+  batch.commit();
   return writer;
 }
 
@@ -347,6 +373,7 @@ struct ResumePoint {
   std::size_t series_rows = 0;
   RestartPoint restart;
   std::vector<std::string> notes;  // fallbacks for older files (the continuation is then not bit-identical)
+  bool finished = false;  // a killed run that had written its last output: only its end to record
 };
 
 class SnapshotReader {
@@ -460,7 +487,10 @@ ResumePoint read_resume_point(const std::string& file, const RunFile& rf, const 
   if (p.snapshot < 0) throw ResumeError(file + ": no snapshot to continue from");
   const Snapshot snap = read_snapshot(file, p.snapshot);
   p.restart.t = snap.attributes.at("time");
-  if (p.restart.t >= end - eps)
+  // Killed after its last output but before it recorded its end (status still running): the
+  // run is complete, only the end is left to record.
+  p.finished = p.restart.t >= end - eps && rf.text_or("status", "") == "running";
+  if (p.restart.t >= end - eps && !p.finished)
     throw ResumeError(file + ": the last snapshot is at t = " + std::to_string(p.restart.t / ts) +
                       ", not before time.end = " + std::to_string(end / ts) + " (set a later one with --set time.end=...)");
   const SnapshotReader reader(file, snap, N);
@@ -475,11 +505,13 @@ int continue_run(const std::string& file, const RunFile& rf, Simulation& sim, co
   const Solver& s = *sim.solver;
   const double ts = sim.flow_case->time_scale();
   RunWriter writer(file, RunWriter::Continue{p.snapshot + 1, p.series_rows});
+  RunWriter::Batch batch(writer);
   writer.set_root_attribute("case_file", sim.config.resolved_text());
   writer.set_root_attribute("resumes", rf.number_or("resumes", 0) + 1);
   writer.set_root_attribute("resumed_from_time", s.time() / ts);
   writer.set_root_attribute("support_radius", 2.0 * s.smoothing_length());  // absent from files before schema 4
   mark_writer(writer);
+  batch.commit();
   if (!quiet) {
     std::fprintf(stderr, "fvpm: resuming %s from output %d at t = %.6g (step %ld) to t = %.6g\n", file.c_str(),
                  p.snapshot, s.time() / ts, s.steps(), sim.settings.end / ts);
@@ -487,6 +519,19 @@ int continue_run(const std::string& file, const RunFile& rf, Simulation& sim, co
       std::fprintf(stderr, "fvpm: note: %s; not bit-identical to an uninterrupted run\n", n.c_str());
   }
   return advance(sim, writer, p.snapshot + 1, file, quiet, rf.number_or("wall_time", 0.0));
+}
+
+// Records the end of a killed run that had written its last output (exit status 0).
+int finish_run(const std::string& file, const RunFile& rf, Simulation& sim, const ResumePoint& p, bool quiet) {
+  RunWriter writer(file, RunWriter::Continue{p.snapshot + 1, p.series_rows});
+  RunWriter::Batch batch(writer);
+  record_run_end(writer, sim, rf.number_or("wall_time", 0.0), quiet);
+  writer.set_root_attribute("status", "completed");
+  batch.commit();
+  if (!quiet)
+    std::fprintf(stderr, "fvpm: %s had written its last output (t = %.6g) when it was stopped; marked completed\n",
+                 file.c_str(), sim.solver->time() / sim.flow_case->time_scale());
+  return kExitOk;
 }
 
 int report_bad_input(const std::string& message) {
@@ -518,6 +563,7 @@ int resume_command(const ResumeCommand& cmd) {
     return report_bad_input(e.what());
   }
   try {
+    if (point.finished) return finish_run(file, rf, sim, point, cmd.quiet);
     return continue_run(file, rf, sim, point, cmd.quiet);
   } catch (const std::exception& e) {
     return report_runtime_error(e);
