@@ -1,5 +1,5 @@
 # Wiring shared by the executable and the Python module.
-add_library(fvpm_app simulation.cpp run.cpp run_file.cpp thread_governor.cpp)
+add_library(fvpm_app simulation.cpp run.cpp run_file.cpp thread_governor.cpp memory_estimate.cpp output_lock.cpp)
 target_link_libraries(fvpm_app PUBLIC fvpm_cases fvpm_methods fvpm_verification fvpm_solver PRIVATE fvpm_warnings hdf5::hdf5)
 
 # `fvpm study`: study files, the run processes, results and report.

@@ -27,7 +27,7 @@ const char* const kExitStatus =
     "             3 run stopped by a breakdown (outputs so far kept), 4 a study check failed.";
 
 const char* const kUsage = R"(Usage:
-  fvpm run CASE.toml [--set section.key=value ...] [--out FILE.h5] [--quiet]
+  fvpm run CASE.toml [--set section.key=value ...] [--out FILE.h5] [--quiet] [--dry-run]
   fvpm resume RUN.h5 [--set time.end=VALUE] [--quiet]
   fvpm study STUDY.toml [--out DIR] [--jobs N] [--no-figures] [--dry-run] [--reuse]
   fvpm cases | methods
@@ -73,6 +73,8 @@ void add_run(CLI::App& app, Request& r) {
   add_overrides(*c, r.run.overrides, "override a key of the case file");
   c->add_option("--out", r.run.out, "output file")->type_name("FILE.h5");
   c->add_flag("--quiet", r.run.quiet, "no progress lines");
+  c->add_flag("--dry-run", r.run.dry_run,
+              "check the case and print the particle count, memory estimate, steps and outputs; run nothing");
 }
 
 void add_resume(CLI::App& app, Request& r) {

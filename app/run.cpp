@@ -16,6 +16,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "app/memory_estimate.hpp"
+#include "app/output_lock.hpp"
 #include "app/run_file.hpp"
 #include "app/simulation.hpp"
 #include "solver/hdf5_writer.hpp"
@@ -275,6 +277,38 @@ int report_runtime_error(const std::exception& e) {
   return kExitError;
 }
 
+int report_bad_input(const std::string& message) {
+  std::cerr << "fvpm: error: " << message << "\n";
+  return kExitBadInput;
+}
+
+// `fvpm run --dry-run`: what the run would be (the case is loaded and checked, the solver built for
+// its initial time step; nothing is written). Steps: every /series/ interval takes
+// ceil(interval / dt0) steps at the initial time step dt0 (an estimate: dt changes with the flow).
+int dry_run(Simulation& sim, const std::string& out) {
+  const Solver& s = *sim.solver;
+  const double ts = sim.flow_case->time_scale(), hdx = s.smoothing_length() / s.dx();
+  const double dt0 = s.stable_dt();
+  const RunSettings& rs = sim.settings;
+  const double outputs = scheduled_outputs(rs), rows = scheduled_series_rows(rs);
+  const double steps = rs.end > 0 ? (rows - 1.0) * std::ceil(rs.series_interval / dt0 - 1e-9) : 0.0;
+  const AvailableMemory avail = available_memory();
+  std::printf("fvpm: dry run of %s (%s, correction '%s'); nothing is run or written\n", sim.case_file.c_str(),
+              sim.flow_case->type().c_str(), sim.correction_type.c_str());
+  std::printf("  %-18s %d\n", "particles", s.size());
+  std::printf("  %-18s %s (%s per particle + %s)\n", "memory estimate",
+              format_bytes(estimated_run_bytes(s.size(), hdx)).c_str(), format_bytes(bytes_per_particle(hdx)).c_str(),
+              format_bytes(kRunBaseBytes).c_str());
+  std::printf("  %-18s %s (%s)\n", "memory available", format_bytes(avail.bytes).c_str(), avail.source.c_str());
+  std::printf("  %-18s %.6g (units of time.end)\n", "initial time step", dt0 / ts);
+  std::printf("  %-18s %.0f (estimate, from the initial time step) to t = %.6g\n", "steps", steps, rs.end / ts);
+  std::printf("  %-18s %.0f (every %.6g; particle fields %s)\n", "outputs", outputs, rs.output_interval / ts,
+              rs.snapshots ? "at each" : "at the first and the last");
+  std::printf("  %-18s %.0f\n", "series rows", rows);
+  std::printf("  %-18s %s\n", "output file", out.c_str());
+  return kExitOk;
+}
+
 }  // namespace
 
 int run_command(const RunCommand& cmd) {
@@ -283,6 +317,15 @@ int run_command(const RunCommand& cmd) {
   Simulation& sim = *loaded;
   std::string out = cmd.out;
   if (out.empty()) out = std::filesystem::path(cmd.case_file).stem().string() + ".h5";
+  if (cmd.dry_run) return dry_run(sim, out);
+  std::optional<OutputLock> lock;  // held until the run file is complete
+  try {
+    lock.emplace(out);
+  } catch (const OutputLocked& e) {
+    return report_bad_input(e.what());
+  } catch (const std::exception& e) {
+    return report_runtime_error(e);
+  }
   try {
     RunWriter writer = create_run_file(out, sim, cmd.case_file);
     return advance(sim, writer, 0, out, cmd.quiet, 0.0);
@@ -470,15 +513,19 @@ int continue_run(const std::string& file, const RunFile& rf, Simulation& sim, co
   return advance(sim, writer, p.snapshot + 1, file, quiet, rf.number_or("wall_time", 0.0));
 }
 
-int report_bad_input(const std::string& message) {
-  std::cerr << "fvpm: error: " << message << "\n";
-  return kExitBadInput;
-}
-
 }  // namespace
 
 int resume_command(const ResumeCommand& cmd) {
   const std::string& file = cmd.file;
+  // The lock before the file is read: a second writer may not change it under us.
+  std::optional<OutputLock> lock;
+  try {
+    lock.emplace(file);
+  } catch (const OutputLocked& e) {
+    return report_bad_input(e.what());
+  } catch (const std::exception& e) {
+    if (std::filesystem::exists(file)) return report_runtime_error(e);  // else: named as missing below
+  }
   RunFile rf;
   try {
     rf = read_run_file(file);

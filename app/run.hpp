@@ -11,6 +11,8 @@ struct RunCommand {
   std::vector<std::string> overrides;
   std::string out;  // default: <case file stem>.h5 in the working directory
   bool quiet = false;
+  // Print the particle count, the memory estimate, the steps and the outputs; run and write nothing.
+  bool dry_run = false;
 };
 
 // Returns the process exit status (app/simulation.hpp, ExitStatus).

@@ -1,8 +1,11 @@
 #include "app/simulation.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <stdexcept>
 
+#include "app/memory_estimate.hpp"
 #include "cases/registry.hpp"
 #include "methods/registry.hpp"
 #include "verification/error_norms.hpp"
@@ -25,6 +28,57 @@ constexpr double kVertexTolerance = 1e-12;
 
 // The top-hat support radius R = 2h, and the neighbour radius 2R.
 double support_radius(double h) { return 2.0 * h; }
+
+// A count as digits ("22500"), or "1.5e+20" when too long for that.
+std::string format_count(double n) {
+  char b[64];
+  std::snprintf(b, sizeof b, n < 1e15 ? "%.0f" : "%.3g", n);
+  return b;
+}
+
+// Times k * interval in (0, end], plus the end itself when it is not one of them.
+double scheduled_times(double end, double interval) {
+  const double eps = kScheduleTolerance * std::max(1.0, end);
+  const double whole = std::floor((end + eps) / interval);
+  return whole + (std::abs(end - whole * interval) > eps ? 1.0 : 0.0);
+}
+
+void check_schedule_limits(const Config& c, const RunSchedule& s) {
+  const double outputs = scheduled_outputs(s), rows = scheduled_series_rows(s);
+  if (!(outputs <= kMaxOutputs))
+    c.fail("time.output_interval", "the run would write " + format_count(outputs) + " outputs (more than " +
+                                       format_count(kMaxOutputs) + "); choose a longer interval");
+  if (!(rows <= kMaxSeriesRows))
+    c.fail("time.series_interval", "the run would write " + format_count(rows) + " /series/ rows (more than " +
+                                       format_count(kMaxSeriesRows) + "); choose a longer interval");
+}
+
+// Refuses a run that cannot fit in memory, before its particles exist: first the bound from the
+// domain's extent (instant even for 10^10 particles; building the lattice costs
+// kInitialStateBytesPerParticle), then the exact count of the initial state.
+void check_memory(const Config& c, const Case& fc) {
+  AvailableMemory avail;
+  try {
+    avail = available_memory();
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError("environment", "FVPM_MEMORY_AVAILABLE", e.what());
+  }
+  const double hdx = fc.smoothing_length() / fc.dx();
+  const auto refuse = [&](double particles, const std::string& what) {
+    c.fail("discretisation.nx", what + " " + format_count(particles) + " particles, an estimated " +
+                                    format_bytes(estimated_run_bytes(particles, hdx)) + " of memory (" +
+                                    format_bytes(bytes_per_particle(hdx)) + " per particle), more than the " +
+                                    format_bytes(avail.bytes) + " available (" + avail.source +
+                                    "); choose a coarser resolution");
+  };
+  const double bound = particle_bound(fc.domain(), fc.dx());
+  if (!(bound * kInitialStateBytesPerParticle <= avail.bytes)) refuse(bound, "the domain holds up to");
+  if (!(bound <= kMaxParticles))
+    c.fail("discretisation.nx", "the domain holds up to " + format_count(bound) + " particles, more than the " +
+                                    format_count(kMaxParticles) + " the solver can index");
+  const double particles = double(fc.initial_state().x.cols());
+  if (!(estimated_run_bytes(particles, hdx) <= avail.bytes)) refuse(particles, "the run has");
+}
 
 Simulation build(Config cfg, const std::string& source) {
   Simulation sim{source, std::move(cfg), nullptr, nullptr, {}, {}};
@@ -65,12 +119,22 @@ Simulation build(Config cfg, const std::string& source) {
   for (int k = 0; k < 2; ++k)
     if (d.periodic[k] && d.period(k) < kMinPeriodInNeighbourRadii * 2.0 * support_radius(fc.smoothing_length()))
       c.fail("discretisation.nx", "the periodic box must be at least 3 neighbour radii (12 h) long");
+  check_schedule_limits(c, sim.settings);
+  check_memory(c, fc);
 
   sim.solver = std::make_unique<Solver>(fc, std::move(correction), options);
   return sim;
 }
 
 }  // namespace
+
+double scheduled_outputs(const RunSchedule& s) { return 1.0 + scheduled_times(s.end, s.output_interval); }
+
+double scheduled_series_rows(const RunSchedule& s) {
+  // A row at every series time and every output time (the outputs off the series grid add theirs).
+  return 1.0 + scheduled_times(s.end, s.series_interval) +
+         (s.series_interval < s.output_interval ? scheduled_times(s.end, s.output_interval) : 0.0);
+}
 
 Simulation load_simulation(const std::string& case_file, const std::vector<std::string>& overrides) {
   return build(Config::from_file(case_file, overrides), case_file);

@@ -41,7 +41,18 @@ struct Simulation {
   std::string correction_type;
 };
 
-// Throws ConfigError for any bad input (file, key, reason).
+// Upper limits of the schedule: more outputs (time.output_interval) or /series/ rows
+// (time.series_interval) than these are refused as bad input (the file would not be usable).
+inline constexpr double kMaxOutputs = 1.0e6;
+inline constexpr double kMaxSeriesRows = 1.0e8;
+// Outputs (including the initial one and an end time off the interval) and /series/ rows of a
+// run from t = 0 to the end of the schedule.
+double scheduled_outputs(const RunSchedule& s);
+double scheduled_series_rows(const RunSchedule& s);
+
+// Throws ConfigError for any bad input (file, key, reason), including a schedule over the limits
+// above and a run that cannot fit in the available memory (app/memory_estimate.hpp), refused
+// before the particles are allocated.
 Simulation load_simulation(const std::string& case_file, const std::vector<std::string>& overrides);
 Simulation load_simulation_from_string(const std::string& text, const std::string& source_name,
                                        const std::vector<std::string>& overrides);
