@@ -21,6 +21,14 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 
+# AddressSanitizer + UndefinedBehaviorSanitizer for everything built here (the sanitizer tier of
+# scripts/test.sh, build-asan/): the first report halts the process; no Python module.
+option(FVPM_SANITIZE "Build with ASan and UBSan (-O1, halt on the first report)" OFF)
+if(FVPM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -O1 -g1)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Warnings for our own targets only.
 add_library(fvpm_warnings INTERFACE)
 target_compile_options(fvpm_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -77,6 +85,6 @@ if(FVPM_BUILD_TESTS)
 endif()
 
 option(FVPM_BUILD_PYTHON "Build the fvpm Python module (pybind11)" ON)
-if(FVPM_BUILD_PYTHON)
+if(FVPM_BUILD_PYTHON AND NOT FVPM_SANITIZE)
   add_subdirectory(python)
 endif()

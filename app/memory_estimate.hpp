@@ -16,9 +16,10 @@ namespace fvpm {
 inline constexpr double kBytesPerParticleFixed = 800.0;
 inline constexpr double kBytesPerParticlePerHOverDx2 = 8000.0;
 inline constexpr double kRunBaseBytes = 20.0e6;
-// What building the initial state alone costs per particle (positions, velocities, pressures and
-// the lattice bookkeeping), the first, cheap gate before the exact count is known.
-inline constexpr double kInitialStateBytesPerParticle = 64.0;
+// What building the initial state alone costs per particle at its peak (positions, velocities and
+// pressures, 40 B, plus a case's growing list of lattice points), the first, cheap gate before the
+// exact count is known.
+inline constexpr double kInitialStateBytesPerParticle = 96.0;
 // The solver indexes particles with int: more than this is refused whatever the memory.
 inline constexpr double kMaxParticles = 1.0e9;
 

@@ -31,7 +31,10 @@ class LidDrivenCavity final : public FlowCase {
     walls_ = read_walls(cfg, L_, U_, L_ / U_);
     if (walls_.segments.empty()) cfg.fail("walls", "the cavity needs [[walls]] polylines");
     check_orientation(cfg, walls_);
-    if (initial_state().x.cols() == 0) cfg.fail("walls", "no lattice point lies inside the walls");
+    // (stops at the first point: building the whole lattice here would allocate before the run's
+    // memory estimate can refuse an impossible resolution)
+    if (!visit_lattice([](const Vec2&) { return false; }))
+      cfg.fail("walls", "no lattice point lies inside the walls");
   }
 
   std::string type() const override { return "lid_driven_cavity"; }
@@ -42,19 +45,11 @@ class LidDrivenCavity final : public FlowCase {
     return d;
   }
   InitialState initial_state() const override {
-    Vec2 lo = walls_.segments[0].a, hi = lo;
-    for (const auto& s : walls_.segments) {
-      lo = lo.cwiseMin(s.a).cwiseMin(s.b);
-      hi = hi.cwiseMax(s.a).cwiseMax(s.b);
-    }
     std::vector<Vec2> pts;
-    const int na = static_cast<int>(std::ceil((hi.x() - lo.x()) / dx_)), nb = static_cast<int>(std::ceil((hi.y() - lo.y()) / dx_));
-    for (int a = 0; a < na; ++a)
-      for (int b = 0; b < nb; ++b) {
-        const Vec2 p = lo + Vec2((a + 0.5) * dx_, (b + 0.5) * dx_);
-        if (inside_walls(p, walls_.segments) && distance_to_walls(p, walls_.segments) >= min_wall_ * dx_ * (1 - 1e-9))
-          pts.push_back(p);
-      }
+    visit_lattice([&pts](const Vec2& p) {
+      pts.push_back(p);
+      return true;
+    });
     InitialState s;
     s.x.resize(2, static_cast<int>(pts.size()));
     for (std::size_t k = 0; k < pts.size(); ++k) s.x.col(static_cast<int>(k)) = pts[k];
@@ -90,7 +85,30 @@ class LidDrivenCavity final : public FlowCase {
     return {u, v};
   }
 
+
  private:
+  // Calls f(p) for each lattice point inside the walls and at least min_wall_distance dx from them,
+  // while f returns true; whether any point was visited.
+  template <class F>
+  bool visit_lattice(F f) const {
+    Vec2 lo = walls_.segments[0].a, hi = lo;
+    for (const auto& s : walls_.segments) {
+      lo = lo.cwiseMin(s.a).cwiseMin(s.b);
+      hi = hi.cwiseMax(s.a).cwiseMax(s.b);
+    }
+    const int na = static_cast<int>(std::ceil((hi.x() - lo.x()) / dx_)), nb = static_cast<int>(std::ceil((hi.y() - lo.y()) / dx_));
+    bool any = false;
+    for (int a = 0; a < na; ++a)
+      for (int b = 0; b < nb; ++b) {
+        const Vec2 p = lo + Vec2((a + 0.5) * dx_, (b + 0.5) * dx_);
+        if (inside_walls(p, walls_.segments) && distance_to_walls(p, walls_.segments) >= min_wall_ * dx_ * (1 - 1e-9)) {
+          any = true;
+          if (!f(p)) return true;
+        }
+      }
+    return any;
+  }
+
   FlowParameters flow_;
   double L_, U_, hdx_, min_wall_, dx_;
   long nx_;

@@ -66,6 +66,27 @@ fvpm_test(test_run_driver unit test_run_driver.cpp)
 # scripts/regenerate_baselines.sh after an intended change of the numerics).
 fvpm_test(test_regression regression test_regression.cpp)
 
+# Smoke (label smoke, default suite, about 2 s each): one very short, coarse run of every shipped
+# case file (smoke_run.sh): t = 0, 0.001 and 0.002 in the case's time units, at the nx below (a
+# case file not listed runs at its own nx).
+set(fvpm_smoke_nx couette=8 dam_break=15 dam_break_koshizuka=10 hydrostatic_tank=10 lid_driven_cavity=20
+    lid_driven_cavity_complex=50 oscillating_tank=10 taylor_green=20)
+file(GLOB fvpm_case_files CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cases/*.toml)
+foreach(case_file ${fvpm_case_files})
+  get_filename_component(name ${case_file} NAME_WE)
+  set(nx_override "")
+  foreach(entry ${fvpm_smoke_nx})
+    if(entry MATCHES "^${name}=([0-9]+)$")
+      set(nx_override --set discretisation.nx=${CMAKE_MATCH_1})
+    endif()
+  endforeach()
+  add_test(NAME smoke_${name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/smoke_run.sh ${case_file} ${CMAKE_BINARY_DIR}/smoke/${name}.h5 3
+                   ${nx_override} --set time.end=0.002 --set time.output_interval=0.001
+                   --set time.series_interval=0.001)
+  set_tests_properties(smoke_${name} PROPERTIES LABELS smoke TIMEOUT 120 ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
+endforeach()
+
 # The environment of every GoogleTest case (FVPM_TEST_ENVIRONMENT: top-level CMakeLists.txt), set
 # after discovery: gtest_discover_tests' PROPERTIES cannot carry more than one variable.
 get_property(fvpm_gtest_targets GLOBAL PROPERTY FVPM_GTEST_TARGETS)

@@ -2,16 +2,25 @@
 // reason, nothing written), a normal run and a breakdown (exit 3, outputs kept).
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <regex>
+#include <thread>
 #include <vector>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
 
+#include "app/memory_estimate.hpp"
+#include "app/output_lock.hpp"
 #include "test_paths.hpp"
 
 namespace fs = std::filesystem;
@@ -65,7 +74,7 @@ TEST_F(Cli, HelpAndListings) {
 
 TEST_F(Cli, EveryCommandHasItsHelp) {
   const std::map<std::string, std::vector<std::string>> options = {
-      {"run", {"CASE", "--set", "--out", "--quiet"}},
+      {"run", {"CASE", "--set", "--out", "--quiet", "--dry-run"}},
       {"resume", {"RUN", "--set", "--quiet"}},
       {"study", {"STUDY", "--out", "--jobs", "--no-figures", "--dry-run", "--reuse"}},
       {"bench", {"--sizes", "--steps", "--correction"}},
@@ -532,4 +541,193 @@ TEST_F(Cli, ResumeNamesDamagedAndForeignFiles) {
     EXPECT_NE(r.output.find(b.file + ": "), std::string::npos) << r.output;
     EXPECT_NE(r.output.find(b.reason), std::string::npos) << r.output;
   }
+}
+
+// ---- Hardening (issue 19): one writer per file, memory, dry run, schedule limits. ----
+
+namespace {
+
+// `fvpm args...` started in the background (output discarded); its pid.
+pid_t spawn_fvpm(const std::vector<std::string>& args) {
+  std::vector<std::string> all{fvpm::testing::fvpm_binary()};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+// The first match of `pattern`'s group 1 in text, as a number (NaN if none).
+double number_after(const std::string& text, const std::string& pattern) {
+  std::smatch m;
+  return std::regex_search(text, m, std::regex(pattern)) ? std::stod(m[1]) : NAN;
+}
+
+bool sanitized_build() {
+#if defined(__SANITIZE_ADDRESS__)
+  return true;
+#else
+  return false;
+#endif
+}
+
+}  // namespace
+
+TEST_F(Cli, SecondWriterOfTheSameFileIsRefused) {
+  // A long, stable run (hydrostatic tank at rest) holds the lock of out(); a second run and a
+  // resume of the same file are refused with exit 2 naming the file and the holder's pid, and
+  // leave the file alone. Killed (SIGKILL), the holder leaves no lock behind.
+  const std::string tank = fvpm::testing::source_dir() + "/cases/hydrostatic_tank.toml";
+  const pid_t holder = spawn_fvpm({"run", tank, "--set", "discretisation.nx=10", "--set", "time.end=100000",
+                                   "--set", "time.output_interval=1000", "--quiet", "--out", out()});
+  ASSERT_GT(holder, 0);
+  const std::string lock = fvpm::OutputLock::lock_path(out());
+  EXPECT_EQ(lock, (dir / ".out.h5.lock").string());
+  // Wait (at most 60 s: the sanitized build is slow) until the holder has written its first output.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!(fs::exists(out()) && fs::exists(lock) && fs::file_size(lock) > 0) &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  ASSERT_TRUE(fs::exists(lock)) << "the first run never took its lock";
+  const auto size_before = fs::file_size(out());  // (the holder may still be adding to it)
+  const std::string pid = "pid " + std::to_string(holder);
+  const auto second = run("run " + case_file() + " --set discretisation.nx=16 --set time.end=0.01 --out " + out());
+  EXPECT_EQ(second.status, 2) << second.output;
+  EXPECT_NE(second.output.find("fvpm: error: " + out() + ": another fvpm process"), std::string::npos) << second.output;
+  EXPECT_NE(second.output.find(pid), std::string::npos) << second.output;
+  const auto resumed = run("resume " + out());
+  EXPECT_EQ(resumed.status, 2) << resumed.output;
+  EXPECT_NE(resumed.output.find(out() + ": another fvpm process"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find(pid), std::string::npos) << resumed.output;
+  EXPECT_GE(fs::file_size(out()), size_before);  // the refused ones did not truncate it
+  ::kill(holder, SIGKILL);
+  int status = 0;
+  ASSERT_EQ(::waitpid(holder, &status, 0), holder);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the first run ended before it was killed (status " << status << ")";
+  // The kernel released the lock: a new run of the same file goes ahead and removes its lock file.
+  const auto again = run("run " + case_file() + " --set discretisation.nx=16 --set time.end=0.01 --quiet --out " + out());
+  EXPECT_EQ(again.status, 0) << again.output;
+  EXPECT_FALSE(fs::exists(lock));
+}
+
+TEST_F(Cli, RunThatCannotFitInMemoryIsRefusedBeforeAllocating) {
+  // Taylor-Green at nx = 100 (h/dx = 0.8): 10^4 particles; 20 MB available is too little.
+  const std::string expected = fvpm::format_bytes(fvpm::estimated_run_bytes(10000, 0.8));
+  const auto r = run("run " + case_file() + " --out " + out(), "FVPM_MEMORY_AVAILABLE=20000000");
+  EXPECT_EQ(r.status, 2) << r.output;
+  for (const std::string& part : {case_file(), std::string("'discretisation.nx'"), std::string("10000 particles"),
+                                  "an estimated " + expected, std::string("more than the 20 MB available"),
+                                  std::string("(FVPM_MEMORY_AVAILABLE)")})
+    EXPECT_NE(r.output.find(part), std::string::npos) << part << "\n" << r.output;
+  EXPECT_FALSE(fs::exists(out()));
+  EXPECT_TRUE(fs::is_empty(dir));  // no lock file either
+  // Enough memory: the same case passes (dry run); a malformed figure is bad input naming the variable.
+  EXPECT_EQ(run("run " + case_file() + " --dry-run", "FVPM_MEMORY_AVAILABLE=1e9").status, 0);
+  const auto bad = run("run " + case_file() + " --dry-run", "FVPM_MEMORY_AVAILABLE=lots");
+  EXPECT_EQ(bad.status, 2) << bad.output;
+  EXPECT_NE(bad.output.find("FVPM_MEMORY_AVAILABLE: 'lots' is not a positive number of bytes"), std::string::npos)
+      << bad.output;
+}
+
+TEST_F(Cli, MemoryEstimateBoundsTheMeasuredPeak) {
+  // Peak RSS (ru_maxrss of the child) of a short Taylor-Green run at 150^2 (h/dx = 0.8): the
+  // estimate must not be below it (or the refusal would let runs through that do not fit) nor
+  // more than 1.5 x above it (the fitted line plus its ~10 % rounding; measured 1.13 x).
+  if (sanitized_build()) GTEST_SKIP() << "the sanitizers' shadow memory is not the run's";
+  const pid_t pid = spawn_fvpm({"run", case_file(), "--set", "discretisation.nx=150", "--set", "time.end=0.001",
+                                "--set", "time.output_interval=0.0005", "--quiet", "--out", out()});
+  ASSERT_GT(pid, 0);
+  int status = 0;
+  rusage ru{};
+  ASSERT_EQ(::wait4(pid, &status, 0, &ru), pid);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  const double peak = double(ru.ru_maxrss) * 1024.0, estimate = fvpm::estimated_run_bytes(150.0 * 150.0, 0.8);
+  EXPECT_GE(estimate, peak) << fvpm::format_bytes(estimate) << " vs " << fvpm::format_bytes(peak);
+  EXPECT_LE(estimate, 1.5 * peak) << fvpm::format_bytes(estimate) << " vs " << fvpm::format_bytes(peak);
+}
+
+TEST_F(Cli, HugeResolutionIsRefusedInstantly) {
+  // nx = 100000 used to allocate until the machine ran out (10^10 particles): refused from the
+  // domain's extent before any particle exists, whatever the machine.
+  const auto tg = run("run " + case_file() + " --set discretisation.nx=100000 --out " + out());
+  EXPECT_EQ(tg.status, 2) << tg.output;
+  EXPECT_NE(tg.output.find("the domain holds up to 10000200001 particles"), std::string::npos) << tg.output;
+  // Every shipped case file on a 4 GB machine (Couette's 12-column channel has 1.2 10^6 particles
+  // at that nx, counted exactly; the others' domains already hold too many), within 5 s each.
+  for (const auto& entry : fs::directory_iterator(fvpm::testing::source_dir() + "/cases")) {
+    if (entry.path().extension() != ".toml") continue;
+    const std::string f = entry.path().string();
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto r = run("run " + f + " --set discretisation.nx=100000 --out " + out(), "FVPM_MEMORY_AVAILABLE=4e9");
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(r.status, 2) << f << "\n" << r.output;
+    EXPECT_NE(r.output.find(f + ": key 'discretisation.nx'"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("particles, an estimated"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("more than the 4 GB available (FVPM_MEMORY_AVAILABLE)"), std::string::npos) << r.output;
+    EXPECT_LT(seconds, 5.0) << f;
+    EXPECT_FALSE(fs::exists(out())) << f;
+  }
+  // With memory to spare, the int particle indices of the solver are the limit.
+  const auto r = run("run " + case_file() + " --set discretisation.nx=100000 --dry-run", "FVPM_MEMORY_AVAILABLE=1e18");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("more than the 1000000000 the solver can index"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, DryRunPrintsTheRunWithoutRunningIt) {
+  // Taylor-Green 20^2 to t = 0.2, outputs every 0.05: 400 particles, 5 outputs and series rows;
+  // the step estimate within 25 % of the steps the real run takes (dt barely changes here).
+  const std::string args = "run " + case_file() +
+                           " --set discretisation.nx=20 --set time.end=0.2 --set time.output_interval=0.05 --out " +
+                           out();
+  const auto r = run(args + " --dry-run");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::is_empty(dir)) << "the dry run wrote something";
+  EXPECT_EQ(number_after(r.output, R"(particles +(\d+))"), 400.0) << r.output;
+  EXPECT_EQ(number_after(r.output, R"(outputs +(\d+))"), 5.0) << r.output;
+  EXPECT_EQ(number_after(r.output, R"(series rows +(\d+))"), 5.0) << r.output;
+  EXPECT_NE(r.output.find("memory estimate    " + fvpm::format_bytes(fvpm::estimated_run_bytes(400, 0.8))),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("memory available"), std::string::npos) << r.output;
+  const double estimate = number_after(r.output, R"(steps +(\d+))");
+  const auto real = run(args);
+  ASSERT_EQ(real.status, 0) << real.output;
+  const double steps = number_after(real.output, R"(particles, (\d+) steps)");
+  ASSERT_GT(steps, 0) << real.output;
+  EXPECT_NEAR(estimate / steps, 1.0, 0.25) << estimate << " estimated, " << steps << " taken";
+  // Bad input is still refused, and nothing is written.
+  fs::remove(out());
+  EXPECT_EQ(run(args + " --dry-run --set time.end=-1").status, 2);
+  EXPECT_TRUE(fs::is_empty(dir));
+}
+
+TEST_F(Cli, OutputIntervalsThatWouldWriteTooMuchAreRefused) {
+  // To t = 0.2: an interval of 0.2 / 999999 gives 10^6 outputs with the initial one (the limit,
+  // accepted), 0.2 / 10^6 one more (refused, naming the key); /series/ rows likewise at 10^8.
+  const std::string f = case_file() + " --set discretisation.nx=10 --set time.end=0.2 ";
+  char interval[64];
+  std::snprintf(interval, sizeof interval, "%.17g", 0.2 / 999999.0);
+  const auto at = run("run " + f + "--set time.output_interval=" + interval + " --dry-run");
+  EXPECT_EQ(at.status, 0) << at.output;
+  EXPECT_EQ(number_after(at.output, R"(outputs +(\d+))"), 1e6) << at.output;
+  const auto over = run("run " + f + "--set time.output_interval=2e-7 --out " + out());
+  EXPECT_EQ(over.status, 2) << over.output;
+  EXPECT_NE(over.output.find("key 'time.output_interval': the run would write 1000001 outputs (more than 1000000)"),
+            std::string::npos)
+      << over.output;
+  const auto rows = run("run " + f + "--set time.output_interval=0.2 --set time.series_interval=2e-9 --out " + out());
+  EXPECT_EQ(rows.status, 2) << rows.output;
+  EXPECT_NE(rows.output.find("key 'time.series_interval': the run would write"), std::string::npos) << rows.output;
+  EXPECT_NE(rows.output.find("/series/ rows (more than 100000000)"), std::string::npos) << rows.output;
+  const auto tiny = run("run " + f + "--set time.output_interval=1e-300 --out " + out());
+  EXPECT_EQ(tiny.status, 2) << tiny.output;
+  EXPECT_NE(tiny.output.find("'time.output_interval'"), std::string::npos) << tiny.output;
+  EXPECT_TRUE(fs::is_empty(dir));
 }
