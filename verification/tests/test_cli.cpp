@@ -11,7 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <regex>
+#include <cstdlib>
 #include <thread>
 #include <vector>
 #include <filesystem>
@@ -564,10 +564,14 @@ pid_t spawn_fvpm(const std::vector<std::string>& args) {
   return rc == 0 ? pid : -1;
 }
 
-// The first match of `pattern`'s group 1 in text, as a number (NaN if none).
-double number_after(const std::string& text, const std::string& pattern) {
-  std::smatch m;
-  return std::regex_search(text, m, std::regex(pattern)) ? std::stod(m[1]) : NAN;
+// The number right after the first `label` and any spaces in text (NaN if none).
+double number_after(const std::string& text, const std::string& label) {
+  const std::size_t at = text.find(label);
+  if (at == std::string::npos) return NAN;
+  const char* p = text.c_str() + at + label.size();
+  char* end = nullptr;
+  const double v = std::strtod(p, &end);
+  return end == p ? NAN : v;
 }
 
 bool sanitized_build() {
@@ -689,17 +693,17 @@ TEST_F(Cli, DryRunPrintsTheRunWithoutRunningIt) {
   const auto r = run(args + " --dry-run");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_TRUE(fs::is_empty(dir)) << "the dry run wrote something";
-  EXPECT_EQ(number_after(r.output, R"(particles +(\d+))"), 400.0) << r.output;
-  EXPECT_EQ(number_after(r.output, R"(outputs +(\d+))"), 5.0) << r.output;
-  EXPECT_EQ(number_after(r.output, R"(series rows +(\d+))"), 5.0) << r.output;
+  EXPECT_EQ(number_after(r.output, "particles "), 400.0) << r.output;
+  EXPECT_EQ(number_after(r.output, "outputs "), 5.0) << r.output;
+  EXPECT_EQ(number_after(r.output, "series rows "), 5.0) << r.output;
   EXPECT_NE(r.output.find("memory estimate    " + fvpm::format_bytes(fvpm::estimated_run_bytes(400, 0.8))),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("memory available"), std::string::npos) << r.output;
-  const double estimate = number_after(r.output, R"(steps +(\d+))");
+  const double estimate = number_after(r.output, "steps ");
   const auto real = run(args);
   ASSERT_EQ(real.status, 0) << real.output;
-  const double steps = number_after(real.output, R"(particles, (\d+) steps)");
+  const double steps = number_after(real.output, "particles, ");
   ASSERT_GT(steps, 0) << real.output;
   EXPECT_NEAR(estimate / steps, 1.0, 0.25) << estimate << " estimated, " << steps << " taken";
   // Bad input is still refused, and nothing is written.
@@ -716,7 +720,7 @@ TEST_F(Cli, OutputIntervalsThatWouldWriteTooMuchAreRefused) {
   std::snprintf(interval, sizeof interval, "%.17g", 0.2 / 999999.0);
   const auto at = run("run " + f + "--set time.output_interval=" + interval + " --dry-run");
   EXPECT_EQ(at.status, 0) << at.output;
-  EXPECT_EQ(number_after(at.output, R"(outputs +(\d+))"), 1e6) << at.output;
+  EXPECT_EQ(number_after(at.output, "outputs "), 1e6) << at.output;
   const auto over = run("run " + f + "--set time.output_interval=2e-7 --out " + out());
   EXPECT_EQ(over.status, 2) << over.output;
   EXPECT_NE(over.output.find("key 'time.output_interval': the run would write 1000001 outputs (more than 1000000)"),
