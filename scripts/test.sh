@@ -15,13 +15,11 @@ ctest --test-dir build -LE long --output-on-failure -j2 --timeout 1200
 # Sanitizer tier: AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/ (only the
 # executable and the CLI tests), running the smoke runs of every shipped case file and the CLI
 # tests (bad input, runs, resume, lock, memory, dry run). The first report halts the process and
-# fails its test. About 6 min on 2 cores, build included (docs/results.md, "Hardening"); the Lagrangian
-# breakdown test is left out here (150 s sanitized; the breakdown path runs in the full sanitized
-# suite, docs/results.md). FVPM_NO_SANITIZER_TIER=1 skips the tier.
+# fails its test. About 5 min on 2 cores, build included (docs/results.md, "Hardening").
+# FVPM_NO_SANITIZER_TIER=1 skips the tier.
 if [[ "${FVPM_NO_SANITIZER_TIER:-0}" != 1 ]]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DFVPM_SANITIZE=ON
   cmake --build build-asan -j"$(nproc)" --target fvpm test_cli
   UBSAN_OPTIONS=print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
-    ctest --test-dir build-asan -R '^(smoke_.*|Cli\..*)$' -E '^Cli\.LagrangianBreakdown' \
-    --output-on-failure -j2 --timeout 600
+    ctest --test-dir build-asan -R '^(smoke_.*|Cli\..*)$' --output-on-failure -j2 --timeout 600
 fi
