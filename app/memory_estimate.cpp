@@ -69,8 +69,7 @@ AvailableMemory available_memory() {
     char* end = nullptr;
     const double v = std::strtod(env, &end);
     if (end == env || *end != '\0' || !std::isfinite(v) || v <= 0)
-      throw std::invalid_argument(std::string("FVPM_MEMORY_AVAILABLE: '") + env +
-                                  "' is not a positive number of bytes");
+      throw std::invalid_argument(std::string("'") + env + "' is not a positive number of bytes");
     return {v, "FVPM_MEMORY_AVAILABLE"};
   }
   AvailableMemory m{std::numeric_limits<double>::infinity(), "unknown"};

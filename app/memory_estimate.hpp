@@ -38,7 +38,7 @@ struct AvailableMemory {
 
 // FVPM_MEMORY_AVAILABLE (bytes) if set, else the smaller of MemAvailable (/proc/meminfo) and the
 // cgroup limit (/sys/fs/cgroup/memory.max) when there is one; bytes = infinity if neither can be read.
-// Throws std::invalid_argument (naming the variable) for a malformed FVPM_MEMORY_AVAILABLE.
+// Throws std::invalid_argument (the reason) for a malformed FVPM_MEMORY_AVAILABLE.
 AvailableMemory available_memory();
 
 // "1.23 GB", "456 MB", "789 kB".

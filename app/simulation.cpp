@@ -61,7 +61,7 @@ void check_memory(const Config& c, const Case& fc) {
   try {
     avail = available_memory();
   } catch (const std::invalid_argument& e) {
-    throw ConfigError("environment", "FVPM_MEMORY_AVAILABLE", e.what());
+    throw ConfigError("the environment", "FVPM_MEMORY_AVAILABLE", e.what());
   }
   const double hdx = fc.smoothing_length() / fc.dx();
   const auto refuse = [&](double particles, const std::string& what) {
@@ -131,9 +131,11 @@ Simulation build(Config cfg, const std::string& source) {
 double scheduled_outputs(const RunSchedule& s) { return 1.0 + scheduled_times(s.end, s.output_interval); }
 
 double scheduled_series_rows(const RunSchedule& s) {
-  // A row at every series time and every output time (the outputs off the series grid add theirs).
-  return 1.0 + scheduled_times(s.end, s.series_interval) +
-         (s.series_interval < s.output_interval ? scheduled_times(s.end, s.output_interval) : 0.0);
+  // A row at every series time and every output time: outputs off the series grid (an output
+  // interval that is not a multiple of the series interval) add theirs.
+  const double ratio = s.output_interval / s.series_interval;
+  const bool on_grid = std::abs(ratio - std::round(ratio)) <= 1e-9 * ratio;
+  return 1.0 + scheduled_times(s.end, s.series_interval) + (on_grid ? 0.0 : scheduled_times(s.end, s.output_interval));
 }
 
 Simulation load_simulation(const std::string& case_file, const std::vector<std::string>& overrides) {

@@ -636,7 +636,7 @@ TEST_F(Cli, RunThatCannotFitInMemoryIsRefusedBeforeAllocating) {
   EXPECT_EQ(run("run " + case_file() + " --dry-run", "FVPM_MEMORY_AVAILABLE=1e9").status, 0);
   const auto bad = run("run " + case_file() + " --dry-run", "FVPM_MEMORY_AVAILABLE=lots");
   EXPECT_EQ(bad.status, 2) << bad.output;
-  EXPECT_NE(bad.output.find("FVPM_MEMORY_AVAILABLE: 'lots' is not a positive number of bytes"), std::string::npos)
+  EXPECT_NE(bad.output.find("key 'FVPM_MEMORY_AVAILABLE': 'lots' is not a positive number of bytes"), std::string::npos)
       << bad.output;
 }
 
@@ -706,6 +706,25 @@ TEST_F(Cli, DryRunPrintsTheRunWithoutRunningIt) {
   const double steps = number_after(real.output, "particles, ");
   ASSERT_GT(steps, 0) << real.output;
   EXPECT_NEAR(estimate / steps, 1.0, 0.25) << estimate << " estimated, " << steps << " taken";
+  // /series/ rows between the outputs (0.01, a divisor of 0.05): 21 rows, as many as the run writes.
+  fs::remove(out());
+  const auto rows = run(args + " --set time.series_interval=0.01 --dry-run");
+  ASSERT_EQ(rows.status, 0) << rows.output;
+  EXPECT_EQ(number_after(rows.output, "series rows "), 21.0) << rows.output;
+  ASSERT_EQ(run(args + " --set time.series_interval=0.01 --quiet").status, 0);
+  {
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    const hid_t f = H5Fopen(out().c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    const hid_t d = H5Dopen2(f, "/series/time", H5P_DEFAULT);
+    const hid_t sp = H5Dget_space(d);
+    hsize_t n = 0;
+    H5Sget_simple_extent_dims(sp, &n, nullptr);
+    EXPECT_EQ(n, 21u);
+    H5Sclose(sp);
+    H5Dclose(d);
+    H5Fclose(f);
+  }
   // Bad input is still refused, and nothing is written.
   fs::remove(out());
   EXPECT_EQ(run(args + " --dry-run --set time.end=-1").status, 2);
