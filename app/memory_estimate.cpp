@@ -7,6 +7,7 @@
 #include <fstream>
 #include <limits>
 #include <stdexcept>
+#include <vector>
 
 namespace fvpm {
 
@@ -51,15 +52,34 @@ double meminfo_bytes(const std::string& key) {
   return -1.0;
 }
 
-// The cgroup v2 memory limit of this process's group (the root group of a container), or -1
-// ("max" or no cgroup v2).
-double cgroup_limit_bytes() {
-  std::ifstream in("/sys/fs/cgroup/memory.max");
+// A cgroup memory limit file in bytes, or -1 ("max", no limit, missing or unreadable). cgroup v1
+// writes "no limit" as a number near 2^63.
+double cgroup_file_bytes(const std::string& path) {
+  std::ifstream in(path);
   std::string text;
   if (!(in >> text) || text == "max") return -1.0;
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
-  return end != text.c_str() && *end == '\0' && v > 0 ? v : -1.0;
+  return end != text.c_str() && *end == '\0' && v > 0 && v < 0x1p62 ? v : -1.0;
+}
+
+// The tightest cgroup memory limit that is set: cgroup v2 memory.max, v1 memory.limit_in_bytes,
+// each at the root of the (container's) hierarchy and for this process's own group as listed in
+// /proc/self/cgroup ("0::/PATH" for v2, "N:memory:/PATH" for v1). bytes < 0 if none is set.
+AvailableMemory cgroup_limit() {
+  std::vector<std::string> files{"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"};
+  std::ifstream in("/proc/self/cgroup");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("0::/", 0) == 0 && line.size() > 4) files.push_back("/sys/fs/cgroup" + line.substr(3) + "/memory.max");
+    const std::size_t v1 = line.find(":memory:/");
+    if (v1 != std::string::npos && line.size() > v1 + 9)
+      files.push_back("/sys/fs/cgroup/memory" + line.substr(v1 + 8) + "/memory.limit_in_bytes");
+  }
+  AvailableMemory best{-1.0, ""};
+  for (const std::string& f : files)
+    if (const double b = cgroup_file_bytes(f); b > 0 && (best.bytes < 0 || b < best.bytes))
+      best = {b, "the cgroup limit " + f};
+  return best;
 }
 
 }  // namespace
@@ -74,7 +94,7 @@ AvailableMemory available_memory() {
   }
   AvailableMemory m{std::numeric_limits<double>::infinity(), "unknown"};
   if (const double a = meminfo_bytes("MemAvailable"); a > 0) m = {a, "MemAvailable in /proc/meminfo"};
-  if (const double c = cgroup_limit_bytes(); c > 0 && c < m.bytes) m = {c, "the cgroup limit /sys/fs/cgroup/memory.max"};
+  if (const AvailableMemory c = cgroup_limit(); c.bytes > 0 && c.bytes < m.bytes) m = c;
   return m;
 }
 

@@ -37,7 +37,8 @@ struct AvailableMemory {
 };
 
 // FVPM_MEMORY_AVAILABLE (bytes) if set, else the smaller of MemAvailable (/proc/meminfo) and the
-// cgroup limit (/sys/fs/cgroup/memory.max) when there is one; bytes = infinity if neither can be read.
+// cgroup limit when one is set (v2 memory.max, v1 memory.limit_in_bytes: the hierarchy's root and
+// the process's own group); bytes = infinity if neither can be read.
 // Throws std::invalid_argument (the reason) for a malformed FVPM_MEMORY_AVAILABLE.
 AvailableMemory available_memory();
 
