@@ -15,7 +15,7 @@ ctest --test-dir build -LE long --output-on-failure -j2 --timeout 1200
 # Sanitizer tier: AddressSanitizer + UndefinedBehaviorSanitizer build in build-asan/ (only the
 # executable and the CLI tests), running the smoke runs of every shipped case file and the CLI
 # tests (bad input, runs, resume, lock, memory, dry run). The first report halts the process and
-# fails its test. About 5 min on 2 cores, build included (docs/results.md, "Hardening").
+# fails its test. About 3-5 min on 2 cores, build included (docs/results.md, "Hardening").
 # FVPM_NO_SANITIZER_TIER=1 skips the tier.
 if [[ "${FVPM_NO_SANITIZER_TIER:-0}" != 1 ]]; then
   cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release -DFVPM_SANITIZE=ON
