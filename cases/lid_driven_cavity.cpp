@@ -21,7 +21,10 @@ namespace fvpm {
 namespace {
 
 // Lattice points of the walls' bounding box (filled at the start): 1e8 is 10^4 x 10^4 particles.
+// (The particle count itself is bounded
+// by the memory estimate before the lattice is filled.)
 constexpr double kMaxLatticePoints = 1e8;
+constexpr double kMaxBoxOverCavity = 4.0;  // the walls' box may be up to 2 L x 2 L (walls around the cavity)
 
 std::string scientific(double v) {
   char b[32];
@@ -41,20 +44,27 @@ class LidDrivenCavity final : public FlowCase {
     dx_ = L_ / nx_;
     walls_ = read_walls(cfg, L_, U_, L_ / U_);
     if (walls_.segments.empty()) cfg.fail("walls", "the cavity needs [[walls]] polylines");
-    // The lattice spans the walls' bounding box: refuse a box that would take hours to fill (and
-    // overflow the int lattice counts) before check_orientation and initial_state loop over it.
+    // The lattice spans the walls' bounding box: refuse walls reaching far outside the L x L cavity
+    // (a box that would take hours to fill and overflow the int lattice counts) before
+    // check_orientation and initial_state loop over it. A fine lattice inside the cavity is left to
+    // the memory estimate (app/memory_estimate.hpp), which names discretisation.nx.
     Vec2 lo = walls_.segments[0].a, hi = lo;
     for (const auto& s : walls_.segments) {
       lo = lo.cwiseMin(s.a).cwiseMin(s.b);
       hi = hi.cwiseMax(s.a).cwiseMax(s.b);
     }
     const double lattice = std::ceil((hi.x() - lo.x()) / dx_) * std::ceil((hi.y() - lo.y()) / dx_);
-    if (!(lattice <= kMaxLatticePoints))
+    const double cavity_points = double(nx_) * double(nx_);
+    if (!(lattice <= std::max(kMaxLatticePoints, kMaxBoxOverCavity * cavity_points)))
       cfg.fail("walls", "the walls' bounding box spans " + scientific(lattice) + " lattice points at dx = L / " +
-                            std::to_string(nx_) + " (at most " + scientific(kMaxLatticePoints) + ")");
+                            std::to_string(nx_) + " (at most " + scientific(kMaxLatticePoints) + ", or " +
+                            std::to_string(int(kMaxBoxOverCavity)) + " times the cavity's nx^2)");
     check_closed_simple_loops(cfg, walls_, L_);
     check_orientation(cfg, walls_);
-    if (initial_state().x.cols() == 0) cfg.fail("walls", "no lattice point lies inside the walls");
+    // (stops at the first point: building the whole lattice here would allocate before the run's
+    // memory estimate can refuse an impossible resolution)
+    if (!visit_lattice([](const Vec2&) { return false; }))
+      cfg.fail("walls", "no lattice point lies inside the walls");
   }
 
   std::string type() const override { return "lid_driven_cavity"; }
@@ -65,19 +75,11 @@ class LidDrivenCavity final : public FlowCase {
     return d;
   }
   InitialState initial_state() const override {
-    Vec2 lo = walls_.segments[0].a, hi = lo;
-    for (const auto& s : walls_.segments) {
-      lo = lo.cwiseMin(s.a).cwiseMin(s.b);
-      hi = hi.cwiseMax(s.a).cwiseMax(s.b);
-    }
     std::vector<Vec2> pts;
-    const int na = static_cast<int>(std::ceil((hi.x() - lo.x()) / dx_)), nb = static_cast<int>(std::ceil((hi.y() - lo.y()) / dx_));
-    for (int a = 0; a < na; ++a)
-      for (int b = 0; b < nb; ++b) {
-        const Vec2 p = lo + Vec2((a + 0.5) * dx_, (b + 0.5) * dx_);
-        if (inside_walls(p, walls_.segments) && distance_to_walls(p, walls_.segments) >= min_wall_ * dx_ * (1 - 1e-9))
-          pts.push_back(p);
-      }
+    visit_lattice([&pts](const Vec2& p) {
+      pts.push_back(p);
+      return true;
+    });
     InitialState s;
     s.x.resize(2, static_cast<int>(pts.size()));
     for (std::size_t k = 0; k < pts.size(); ++k) s.x.col(static_cast<int>(k)) = pts[k];
@@ -113,7 +115,30 @@ class LidDrivenCavity final : public FlowCase {
     return {u, v};
   }
 
+
  private:
+  // Calls f(p) for each lattice point inside the walls and at least min_wall_distance dx from them,
+  // while f returns true; whether any point was visited.
+  template <class F>
+  bool visit_lattice(F f) const {
+    Vec2 lo = walls_.segments[0].a, hi = lo;
+    for (const auto& s : walls_.segments) {
+      lo = lo.cwiseMin(s.a).cwiseMin(s.b);
+      hi = hi.cwiseMax(s.a).cwiseMax(s.b);
+    }
+    const int na = static_cast<int>(std::ceil((hi.x() - lo.x()) / dx_)), nb = static_cast<int>(std::ceil((hi.y() - lo.y()) / dx_));
+    bool any = false;
+    for (int a = 0; a < na; ++a)
+      for (int b = 0; b < nb; ++b) {
+        const Vec2 p = lo + Vec2((a + 0.5) * dx_, (b + 0.5) * dx_);
+        if (inside_walls(p, walls_.segments) && distance_to_walls(p, walls_.segments) >= min_wall_ * dx_ * (1 - 1e-9)) {
+          any = true;
+          if (!f(p)) return true;
+        }
+      }
+    return any;
+  }
+
   FlowParameters flow_;
   double L_, U_, hdx_, min_wall_, dx_;
   long nx_;
