@@ -21,8 +21,7 @@ namespace fvpm {
 namespace {
 
 // Lattice points of the walls' bounding box (filled at the start): 1e8 is 10^4 x 10^4 particles.
-// (The particle count itself is bounded
-// by the memory estimate before the lattice is filled.)
+// (The particle count itself is bounded by the memory estimate before the lattice is filled.)
 constexpr double kMaxLatticePoints = 1e8;
 constexpr double kMaxBoxOverCavity = 4.0;  // the walls' box may be up to 2 L x 2 L (walls around the cavity)
 
