@@ -13,7 +13,8 @@
 set(FVPM_DATA_SUBDIR share/fvpm-lab)
 set(FVPM_DATA_BUILD_DIR ${CMAKE_BINARY_DIR}/${FVPM_DATA_SUBDIR})
 # Scripts for users (installed); the developer scripts (install_deps.sh, setup.sh, test.sh, ...) are not.
-set(FVPM_USER_SCRIPTS scripts/plot_dam_break.py scripts/study_figures.py scripts/animate_run.py)
+set(FVPM_USER_SCRIPTS scripts/plot_dam_break.py scripts/study_figures.py scripts/animate_run.py
+    scripts/find_fvpm.py)
 
 # A source file or folder at NAME in the data folder: a link in the build tree, a copy when installed
 # (executable with a third argument PROGRAM).

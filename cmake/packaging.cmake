@@ -28,7 +28,7 @@ else()
                   "the .deb will not list its shared libraries")
 endif()
 set(fvpm_python3 "python3")
-if(FVPM_BUILD_PYTHON)
+if(TARGET fvpm_python)  # (not in a sanitized build, which has no Python module)
   # The extension is built for one interpreter version (its ABI tag, e.g. cpython-311): 3.X only.
   execute_process(COMMAND ${Python_EXECUTABLE} -c "import sys; print(sys.version_info[1])"
                   OUTPUT_VARIABLE fvpm_minor OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)

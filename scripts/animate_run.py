@@ -28,16 +28,9 @@ import tempfile
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-try:
-    import fvpm  # noqa: E402
-except ImportError:
-    sys.path.insert(0, os.path.join(HERE, "..", "build", "python"))
-    try:
-        import fvpm  # noqa: E402
-    except ImportError as e:
-        sys.exit(f"animate_run: error: the fvpm Python module was not found ({e}); build the project "
-                 "(scripts/setup.sh) or set PYTHONPATH to the build tree's python/ folder")
+from find_fvpm import import_fvpm  # noqa: E402  (scripts/find_fvpm.py, beside this file)
+
+fvpm = import_fvpm("animate_run")
 
 # field -> (datasets it needs, colour-bar label, colour map)
 FIELDS = {

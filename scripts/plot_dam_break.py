@@ -29,15 +29,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-try:
-    import fvpm  # noqa: E402
-except ImportError:
-    sys.path.insert(0, os.path.join(HERE, "..", "build", "python"))
-    try:
-        import fvpm  # noqa: E402
-    except ImportError as e:
-        sys.exit(f"plot_dam_break: error: the fvpm Python module was not found ({e}); build the project "
-                 "(scripts/setup.sh) or set PYTHONPATH to the build tree's python/ folder")
+from find_fvpm import import_fvpm  # noqa: E402  (scripts/find_fvpm.py, beside this file)
+
+fvpm = import_fvpm("plot_dam_break")
 
 SENSORS = ["p1", "p2", "p3", "p4"]
 GAUGES = ["h1", "h2", "h3", "h4"]

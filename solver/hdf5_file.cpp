@@ -351,22 +351,15 @@ Hdf5Shape Hdf5File::shape(const std::string& dataset) const {
 }
 
 Hdf5Array Hdf5File::read(const std::string& dataset) const {
-  Hdf5Handle dset = open_dataset(dataset);
-  Hdf5Handle space = check(H5Dget_space(dset.get()), H5Sclose, dataset, "cannot get the dataspace");
-  Hdf5Handle type = check(H5Dget_type(dset.get()), H5Tclose, dataset, "cannot get the type");
-  const H5T_class_t cls = H5Tget_class(type.get());
-  if (cls != H5T_FLOAT && cls != H5T_INTEGER) fail(dataset, "is not a numeric dataset");
-  const int rank = H5Sget_simple_extent_ndims(space.get());
-  if (rank != 1 && rank != 2) fail(dataset, "has rank " + std::to_string(rank) + ", expected 1 or 2");
-  hsize_t dims[2] = {0, 1};
-  check(H5Sget_simple_extent_dims(space.get(), dims, nullptr), dataset, "cannot read the shape");
+  const Hdf5Shape s = shape(dataset);  // a numeric dataset of rank 1 or 2, else fails naming it
   Hdf5Array a;
-  a.rank = rank;
-  a.rows = dims[0];
-  a.cols = rank == 2 ? dims[1] : 1;
-  a.integer = cls == H5T_INTEGER;
+  a.rank = s.rank;
+  a.rows = s.rows;
+  a.cols = s.cols;
+  a.integer = s.integer;
   a.real.resize(a.rows * a.cols);
   if (a.real.empty()) return a;
+  Hdf5Handle dset = open_dataset(dataset);
   check(H5Dread(dset.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, a.real.data()), dataset, "cannot read");
   if (a.integer) {
     a.integers.resize(a.real.size());
