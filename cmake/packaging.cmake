@@ -36,9 +36,11 @@ if(TARGET fvpm_python)  # (not in a sanitized build, which has no Python module)
   set(fvpm_python3 "python3 (>= 3.${fvpm_minor}~), python3 (<< 3.${fvpm_next_minor})")
 endif()
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "${fvpm_python3}, python3-numpy, python3-h5py")
-# study_figures.py and plot_dam_break.py draw with matplotlib; `fvpm study` notes a failed figure
-# script in its report and still checks and reports, so a recommendation, not a dependency.
-set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-matplotlib")
+# study_figures.py, plot_dam_break.py and animate_run.py draw with matplotlib (animate_run.py writes
+# GIFs through Pillow, MP4 through ffmpeg); `fvpm study` notes a failed figure script in its report and
+# still checks and reports, so recommendations, not dependencies.
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-matplotlib, python3-pil")
+set(CPACK_DEBIAN_PACKAGE_SUGGESTS "ffmpeg")
 # cpack packages what is built (build first: `cmake --build build`), like `cmake --install`: without
 # this, its `preinstall` step builds every target, test suites included (minutes on 2 cores).
 set(CMAKE_SKIP_INSTALL_ALL_DEPENDENCY ON)
