@@ -20,6 +20,12 @@ find_package(GTest REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# MPI domain decomposition (solver/parallel, docs/parallel.md): on when OpenMPI's C API is found.
+find_package(MPI COMPONENTS CXX QUIET)
+option(FVPM_MPI "Build the MPI pieces of the domain decomposition" ${MPI_CXX_FOUND})
+if(FVPM_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "FVPM_MPI=ON but no MPI (C++) was found: install libopenmpi-dev (scripts/install_deps.sh)")
+endif()
 
 # AddressSanitizer + UndefinedBehaviorSanitizer for everything built here (the sanitizer tier of
 # scripts/test.sh, build-asan/): the first report halts the process; no Python module.

@@ -8,7 +8,8 @@ pkgs=(build-essential cmake pkg-config dpkg-dev file
       pybind11-dev python3-dev python3-pybind11
       python3-numpy python3-h5py python3-matplotlib python3-pytest
       python3-paraview xvfb x11-utils xauth  # verification/tests/test_xdmf.py: VTK's XDMF readers, pvbatch
-      python3-pil ffmpeg)  # scripts/animate_run.py: GIF (Pillow), MP4 (ffmpeg)
+      python3-pil ffmpeg  # scripts/animate_run.py: GIF (Pillow), MP4 (ffmpeg)
+      libopenmpi-dev openmpi-bin)  # MPI domain decomposition (FVPM_MPI, docs/parallel.md)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,3 +1,5 @@
+add_subdirectory(parallel)
+
 add_library(fvpm_solver
   toml_reader.cpp
   config.cpp

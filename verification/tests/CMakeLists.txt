@@ -125,3 +125,23 @@ add_test(NAME xdmf_paraview
          COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider -rs ${CMAKE_CURRENT_SOURCE_DIR}/test_xdmf.py)
 set_tests_properties(xdmf_paraview PROPERTIES LABELS python TIMEOUT ${FVPM_TIMEOUT_python}
   ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
+
+# The domain decomposition (solver/parallel, docs/parallel.md): its serial logic (label unit, about
+# 1 s) and, with FVPM_MPI, the same layer on 2 and 3 MPI ranks (label mpi, in the default suite,
+# about 2 s each; 3 ranks oversubscribe the 2 cores). They link fvpm_parallel alone.
+add_executable(test_parallel test_parallel_bisection.cpp test_parallel_halo.cpp test_parallel_fields.cpp)
+target_link_libraries(test_parallel PRIVATE fvpm_parallel GTest::gtest GTest::gtest_main fvpm_warnings)
+gtest_discover_tests(test_parallel DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit TIMEOUT ${FVPM_TIMEOUT_unit}
+                     ENVIRONMENT "OMP_NUM_THREADS=1")
+if(FVPM_MPI)
+  add_executable(test_mpi_decomposition test_mpi_decomposition.cpp)
+  target_link_libraries(test_mpi_decomposition PRIVATE fvpm_parallel GTest::gtest fvpm_warnings)
+  foreach(np 2 3)
+    # --oversubscribe: more ranks than cores; OMPI_ALLOW_RUN_AS_ROOT*: CI containers run as root.
+    add_test(NAME mpi_decomposition_np${np}
+             COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} --oversubscribe ${MPIEXEC_PREFLAGS}
+                     $<TARGET_FILE:test_mpi_decomposition> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(mpi_decomposition_np${np} PROPERTIES LABELS mpi TIMEOUT 60 PROCESSORS 2
+      ENVIRONMENT "OMP_NUM_THREADS=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  endforeach()
+endif()
