@@ -1,6 +1,6 @@
 // The domain-decomposition layer on real MPI ranks (ctest label mpi: mpirun -np 2 and -np 3): a
-// jittered 50^2 lattice on the periodic unit square (and a walled box), every particle a function
-// of its id, so that each rank can compute the brute-force answer for the whole set.
+// jittered 50^2 lattice on the periodic unit square (and a channel, a walled box), every particle
+// a function of its id, so that each rank can compute the brute-force answer for the whole set.
 //  - the distributed bisection equals the one-process bisection of all particles, bit for bit;
 //  - after the migration every id is owned exactly once, inside its owner's box, with its fields;
 //  - after random displacements and a second migration (and a rebalance) the same holds;
@@ -168,7 +168,8 @@ TEST(MpiDecomposition, MigrationOwnsEveryParticleOnceAndKeepsIt) {
 }
 
 TEST(MpiDecomposition, GhostsMatchBruteForceAndExchangeOwnersValues) {
-  for (const Domain& d : {fvpm::test::unit_square(true, true), fvpm::test::unit_square(false, false)}) {
+  for (const Domain& d : {fvpm::test::unit_square(true, true), fvpm::test::unit_square(true, false),
+                          fvpm::test::unit_square(false, false)}) {
     Points x_all = all_positions();
     ParticleState s;
     std::vector<std::int64_t> ids;
