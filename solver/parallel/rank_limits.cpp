@@ -70,16 +70,33 @@ RankCheck check_ranks(const Points& x, const Domain& domain, double w, int ranks
     out.largest = ranks;
     return out;
   }
-  // Every subdomain holds a particle and covers at least w x w of the extent: an upper bound to
-  // start the downward search from.
+  // Every subdomain holds a particle and covers at least w x w of the extent: an upper bound. The
+  // thinnest subdomain does not shrink monotonically with R (50^2, w = 0.1: 33 and 64 ranks pass,
+  // 34 fails), so no binary search; and a try bisects all particles (~0.15 s at 640k particles),
+  // so no full scan either: the kLinearTries counts below the bound, then the powers of two and
+  // three times powers of two below it (the regular RCB trees), the first that passes.
+  constexpr int kLinearTries = 16;
   const double area = (extent.hi - extent.lo).prod() / (w * w);
-  int r = std::min({ranks - 1, n, static_cast<int>(std::min(area, 1e9))});
-  r = std::max(r, 1);
-  while (r > 1 && failure(x, domain, w, r, extent)) --r;
+  const int top = std::max(1, std::min({ranks - 1, n, static_cast<int>(std::min(area, 1e9))}));
+  std::vector<int> tries;
+  for (int r = top; r >= 1 && r > top - kLinearTries; --r) tries.push_back(r);
+  std::vector<int> regular;
+  for (long long p = 1; p <= top; p *= 2) {
+    regular.push_back(static_cast<int>(p));
+    if (3 * p <= top) regular.push_back(static_cast<int>(3 * p));
+  }
+  std::sort(regular.rbegin(), regular.rend());
+  for (int r : regular)
+    if (r <= top - kLinearTries) tries.push_back(r);
   out.ok = false;
-  out.largest = failure(x, domain, w, r, extent) ? 0 : r;
-  out.reason = fmt::format("{} ranks for {} particles with a halo width of {:.4g}: {}; at most {} ranks fit", ranks, n,
-                           w, *why, out.largest);
+  out.largest = 0;
+  for (int r : tries)
+    if (!failure(x, domain, w, r, extent)) {
+      out.largest = r;
+      break;
+    }
+  out.reason = fmt::format("{} ranks for {} particles with a halo width of {:.4g}: {}; {} ranks fit", ranks, n, w, *why,
+                           out.largest);
   return out;
 }
 

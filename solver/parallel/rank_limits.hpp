@@ -13,7 +13,9 @@ namespace fvpm::parallel {
 
 struct RankCheck {
   bool ok = true;
-  int largest = 1;     // the largest rank count <= the requested one that passes (0: none does)
+  // When refused: the largest rank count below the request found to pass (rank_limits.cpp: the 16
+  // counts below an area bound, then powers of two and 3 x powers of two); 0: none.
+  int largest = 1;
   std::string reason;  // empty when ok; else what fails, and `largest`
 };
 

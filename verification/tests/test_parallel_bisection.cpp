@@ -162,7 +162,8 @@ TEST(RankLimits, RefusesSubdomainsThinnerThanTheHalo) {
   EXPECT_LE(c.largest, 100);  // every subdomain at least 0.1 x 0.1 of the unit square
   EXPECT_TRUE(check_ranks(x, d, 0.1, c.largest).ok) << c.reason;
   EXPECT_NE(c.reason.find("thinner than the halo width 0.1"), std::string::npos) << c.reason;
-  EXPECT_NE(c.reason.find("at most " + std::to_string(c.largest) + " ranks"), std::string::npos) << c.reason;
+  EXPECT_NE(c.reason.find("; " + std::to_string(c.largest) + " ranks fit"), std::string::npos) << c.reason;
+  EXPECT_EQ(c.largest, 64);  // 8 x 8 subdomains of 0.125 (the first regular count below 100 - 16)
   EXPECT_NE(c.reason.find("200 ranks for 2500 particles"), std::string::npos) << c.reason;
 }
 
