@@ -38,7 +38,7 @@ class Communicator {
   // Sparse point-to-point exchange; messages to or from this rank itself are copied. Each pair of
   // ranks exchanges at most one message per call.
   virtual void exchange(std::span<const Outgoing> sends, std::span<const Incoming> receives) = 0;
-  // Every rank gets every rank's `count` values, rank after rank (allgather).
+  // Every rank gets every rank's values (the counts may differ), rank after rank (allgatherv).
   virtual std::vector<double> gather_all(std::span<const double> values) = 0;
 };
 
