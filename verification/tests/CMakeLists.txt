@@ -44,7 +44,7 @@ set_tests_properties(study_failed_run_is_a_row PROPERTIES LABELS verification TI
   ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
 
 foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_methods oscillating_tank_methods
-              dam_break lid_driven_cavity_methods_100 lid_driven_cavity_complex_methods lid_driven_cavity_steady)
+              dam_break dam_break_resolution lid_driven_cavity_methods_100 lid_driven_cavity_complex_methods lid_driven_cavity_steady)
   add_test(NAME study_${study}
            COMMAND $<TARGET_FILE:fvpm> study ${CMAKE_SOURCE_DIR}/verification/studies/${study}.toml
                    --out ${CMAKE_BINARY_DIR}/studies/${study} --jobs 2)
