@@ -17,18 +17,6 @@ import fvpm
 
 SOURCE_DIR = Path(os.environ.get("FVPM_SOURCE_DIR", Path(__file__).resolve().parents[2]))
 SCRIPT = SOURCE_DIR / "scripts" / "animate_run.py"
-CAVITY = str(SOURCE_DIR / "cases" / "lid_driven_cavity.toml")
-# 16 x 16 cavity started from rest to t = 0.3, an output every 0.1: 4 snapshots (< 1 s).
-CAVITY_SHORT = ["discretisation.nx=16", "time.end=0.3", "time.output_interval=0.1"]
-
-
-@pytest.fixture(scope="module")
-def cavity_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("animate") / "cavity.h5"
-    assert fvpm.run(CAVITY, overrides=CAVITY_SHORT, out=str(out)) == 0
-    with fvpm.open_run(out) as run:
-        assert len(run) == 4
-    return out
 
 
 def animate(*args, env=None):

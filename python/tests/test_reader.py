@@ -13,17 +13,7 @@ import pytest
 import fvpm
 
 SOURCE_DIR = Path(os.environ.get("FVPM_SOURCE_DIR", Path(__file__).resolve().parents[2]))
-CAVITY = str(SOURCE_DIR / "cases" / "lid_driven_cavity.toml")
 TG = str(SOURCE_DIR / "cases" / "taylor_green.toml")
-# 16 x 16 cavity (walls, the oger correction) to t = 0.3 with an output every 0.1: 4 snapshots, < 1 s.
-CAVITY_SHORT = ["discretisation.nx=16", "time.end=0.3", "time.output_interval=0.1"]
-
-
-@pytest.fixture(scope="module")
-def cavity_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reader") / "cavity.h5"
-    assert fvpm.run(CAVITY, overrides=CAVITY_SHORT, out=str(out)) == 0
-    return out
 
 
 def text(v):
