@@ -137,6 +137,8 @@ void write_metrics_json(const StudyResults& R, const std::vector<ReferenceProfil
   const StudySpec& s = R.spec;
   Json sweep = Json::array();
   for (const auto& a : s.sweep) sweep.push_back({{"key", a.key}, {"values", a.labels}, {"numeric", a.numeric}});
+  Json linked = Json::array();
+  for (const auto& l : s.linked) linked.push_back({{"key", l.key}, {"with", l.with}, {"values", l.labels}});
   Json runs = Json::array();
   for (const RunResult& r : R.runs) runs.push_back(run_json(s, r));
   Json profiles = Json::object();
@@ -155,6 +157,7 @@ void write_metrics_json(const StudyResults& R, const std::vector<ReferenceProfil
                     {"wall_time", R.wall_time},
                     {"set", object_of(s.set_labels)},
                     {"sweep", sweep},
+                    {"linked", linked},
                     {"metrics",
                      {{"final", s.final_metrics},
                       {"max", s.max_metrics},

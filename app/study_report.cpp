@@ -148,6 +148,11 @@ void report_setup(std::ostream& o, const StudyResults& R) {
     for (const auto& l : a.labels) vals += (vals.empty() ? "" : ", ") + l;
     o << "| sweep `" << a.key << "` | " << md(vals) << " |\n";
   }
+  for (const auto& l : s.linked) {
+    std::string vals;
+    for (const auto& v : l.labels) vals += (vals.empty() ? "" : ", ") + v;
+    o << "| linked `" << l.key << "` (with `" << l.with << "`) | " << md(vals) << " |\n";
+  }
   o << "\nEach run is `fvpm run " << s.case_file << " --set ...` with the overrides listed in `metrics.json`; its "
        "HDF5 output and log are in `runs/`.\n\n";
 }

@@ -359,6 +359,40 @@ void parse_sweep(const std::string& path, const toml::table& sweep, StudySpec& s
   }
 }
 
+// [linked]: "case.key" = { with = "sweep.key", values = [...] }, one value per value of the sweep key.
+void parse_linked(const std::string& path, const toml::table& linked, StudySpec& spec) {
+  TomlTable top(path, linked, "linked");
+  for (const auto& [key, node] : in_file_order(linked)) {
+    check_case_key(top, key);
+    for (const auto& [k, v] : spec.set)
+      if (k == key) top.fail(key, "also given in [set]");
+    if (spec.axis(key)) top.fail(key, "also a [sweep] key");
+    const toml::table* t = node->as_table();
+    if (!t) top.fail(key, "expected a table { with = \"<sweep key>\", values = [...] }, got " + toml_type_name(*node));
+    TomlTable r(path, *t, "linked." + key);
+    LinkedKey lk;
+    lk.key = key;
+    lk.with = r.string("with");
+    const SweepAxis* ax = spec.axis(lk.with);
+    if (!ax) r.fail("with", "'" + lk.with + "' is not a [sweep] key");
+    const toml::node* vn = r.get("values");
+    const toml::array* a = vn ? vn->as_array() : nullptr;
+    if (!a) r.fail("values", vn ? wrong_type_reason("array of values", *vn) : std::string("missing required key"));
+    if (a->size() != ax->values.size())
+      r.fail("values", fmt::format("{} value(s) for the {} value(s) of sweep key '{}' (one per sweep value, in order)",
+                                   a->size(), ax->values.size(), lk.with));
+    for (const auto& e : *a) {
+      std::string lit, label;
+      if (e.is_table() || e.is_array() || !literal(e, lit, label))
+        r.fail("values", std::string("bad value: expected strings, numbers or booleans, found ") + toml_type_name(e));
+      lk.values.push_back(lit);
+      lk.labels.push_back(label);
+    }
+    r.check_all_used("with, values");
+    spec.linked.push_back(std::move(lk));
+  }
+}
+
 void parse_metrics(const std::string& path, const toml::table& m, StudySpec& spec) {
   TomlTable r(path, m, "metrics");
   spec.final_metrics = r.strings("final");
@@ -490,6 +524,9 @@ std::vector<StudyRun> StudySpec::runs() const {
       const SweepAxis& ax = sweep[a];
       r.overrides.push_back(ax.key + "=" + ax.values[idx[a]]);
       r.params.emplace_back(ax.key, ax.labels[idx[a]]);
+      // Linked keys are overrides, not params: they do not name runs or form convergence groups.
+      for (const auto& lk : linked)
+        if (lk.with == ax.key) r.overrides.push_back(lk.key + "=" + lk.values[idx[a]]);
       const std::string shortkey = ax.key.substr(ax.key.rfind('.') + 1);
       const std::string part = ax.numeric ? shortkey + ax.labels[idx[a]] : ax.labels[idx[a]];
       if (!name.empty()) name += '_';
@@ -525,12 +562,13 @@ StudySpec parse_study_file(const std::string& path) {
   parse_study_table(path, *study, spec);
   if (const toml::table* set = top.table("set")) parse_set(path, *set, spec);
   if (const toml::table* sweep = top.table("sweep")) parse_sweep(path, *sweep, spec);
+  if (const toml::table* l = top.table("linked")) parse_linked(path, *l, spec);
   if (const toml::table* m = top.table("metrics")) parse_metrics(path, *m, spec);
   if (const toml::table* c = top.table("convergence")) parse_convergence(path, *c, spec);
   if (const toml::node* n = top.get("compare")) parse_comparisons(path, top, *n, spec);
   if (const toml::node* n = top.get("derived")) parse_derived_list(path, top, *n, spec);
   if (const toml::node* n = top.get("checks")) parse_checks(path, top, *n, spec);
-  top.check_all_used("study, set, sweep, metrics, convergence, compare, derived, checks");
+  top.check_all_used("study, set, sweep, linked, metrics, convergence, compare, derived, checks");
   return spec;
 }
 
@@ -550,6 +588,8 @@ void validate_study_runs(const StudySpec& spec) {
         if (key == e.key()) where = "set." + key;
       for (const auto& ax : spec.sweep)
         if (ax.key == e.key()) where = "sweep." + ax.key;
+      for (const auto& lk : spec.linked)
+        if (lk.key == e.key()) where = "linked." + lk.key;
       throw ConfigError(spec.file, where, "run '" + runs[k].name + "': " + e.what());
     }
   }

@@ -23,6 +23,15 @@ struct SweepAxis {
   bool numeric = false;             // all values are numbers
 };
 
+// A [linked] key: a case key whose value moves with a sweep axis instead of being swept itself
+// (e.g. the Mach number ∝ Δx). values[k] is used in every run with the k-th value of `with`.
+struct LinkedKey {
+  std::string key;                  // case key, e.g. "physics.mach"
+  std::string with;                 // the sweep key it follows, e.g. "discretisation.nx"
+  std::vector<std::string> values;  // TOML literals, one per value of `with`
+  std::vector<std::string> labels;  // display form
+};
+
 struct StudyCheck {
   std::string name;      // display name (default: generated from quantity and metric)
   std::string quantity;  // final | max | min | mean | order | status | failure_time | wall_time | compare | derived
@@ -99,13 +108,14 @@ struct StudySpec {
   std::vector<std::pair<std::string, std::string>> set;  // key -> TOML literal
   std::vector<std::pair<std::string, std::string>> set_labels;  // key -> display form
   std::vector<SweepAxis> sweep;                          // in file order; the last varies fastest
+  std::vector<LinkedKey> linked;                         // keys that move with a sweep axis
   std::vector<std::string> final_metrics, max_metrics, min_metrics, mean_metrics, histories;
   StudyConvergence convergence;
   std::vector<StudyComparison> comparisons;
   std::vector<StudyDerived> derived;
   std::vector<StudyCheck> checks;
 
-  std::vector<StudyRun> runs() const;  // Cartesian product of the sweep
+  std::vector<StudyRun> runs() const;  // Cartesian product of the sweep (plus the linked keys' values)
   const SweepAxis* axis(const std::string& key) const;
 };
 

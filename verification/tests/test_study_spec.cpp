@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -170,6 +171,58 @@ TEST_F(StudySpecTest, CommandLineExitsWith2AndRunsNothing) {
   EXPECT_EQ(run("study " + (dir / "missing.toml").string()).status, 2);
   EXPECT_EQ(run("study " + f + " --jobs 0").status, 2);
   EXPECT_EQ(run("study").status, 2);
+}
+
+// [linked]: a key whose value follows a sweep axis (the Mach number ∝ Δx of issue 17), not a product.
+TEST_F(StudySpecTest, LinkedKeyMovesWithItsSweepAxis) {
+  const auto f = write(head() + "[sweep]\n\"correction.type\" = [\"none\", \"oger\"]\n\"discretisation.nx\" = [16, 32]\n"
+                                "[linked]\n\"physics.mach\" = { with = \"discretisation.nx\", values = [0.1, 0.05] }\n"
+                                "[convergence]\nerrors = [\"error_L1\"]\nresolution = \"discretisation.nx\"\n");
+  const StudySpec s = parse_study_file(f);
+  ASSERT_EQ(s.linked.size(), 1u);
+  EXPECT_EQ(s.linked[0].key, "physics.mach");
+  EXPECT_EQ(s.linked[0].with, "discretisation.nx");
+  EXPECT_EQ(s.linked[0].labels, (std::vector<std::string>{"0.1", "0.05"}));
+  const auto runs = s.runs();
+  ASSERT_EQ(runs.size(), 4u);  // 2 x 2: the linked key adds no axis
+  for (const auto& r : runs) {
+    const std::string mach = r.param("discretisation.nx") == "16" ? "physics.mach=0.10000000000000001"
+                                                                  : "physics.mach=0.050000000000000003";
+    EXPECT_NE(std::find(r.overrides.begin(), r.overrides.end(), mach), r.overrides.end()) << r.name;
+    EXPECT_EQ(r.params.size(), 2u) << r.name;  // not a param: names and convergence groups are unchanged
+    EXPECT_EQ(r.param("physics.mach"), "");
+  }
+  EXPECT_EQ(runs[1].name, "none_nx32");
+  EXPECT_NO_THROW(validate_study_runs(s));
+}
+
+TEST_F(StudySpecTest, BadLinkedKeysAreRejected) {
+  const std::string sw = "[sweep]\n\"discretisation.nx\" = [16, 32]\n";
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { with = \"discretisation.nx\", values = [0.1] }\n"),
+               "linked.physics.mach.values", "1 value(s) for the 2 value(s) of sweep key 'discretisation.nx'");
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { with = \"discretisation.nx\", values = [0.1, 0.05, 0.02] }\n"),
+               "linked.physics.mach.values", "3 value(s) for the 2 value(s)");
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { with = \"correction.type\", values = [0.1, 0.05] }\n"),
+               "linked.physics.mach.with", "'correction.type' is not a [sweep] key");
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { values = [0.1, 0.05] }\n"),
+               "linked.physics.mach.with", "missing required key");
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { with = \"discretisation.nx\" }\n"),
+               "linked.physics.mach.values", "missing required key");
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { with = \"discretisation.nx\", values = 0.1 }\n"),
+               "linked.physics.mach.values", "expected an array of values");
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { with = \"discretisation.nx\", values = [[0.1], [0.05]] }\n"),
+               "linked.physics.mach.values", "bad value");
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { with = \"discretisation.nx\", values = [0.1, 0.05], step = 1 }\n"),
+               "linked.physics.mach.step", "unknown key");
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = [0.1, 0.05]\n"), "linked.physics.mach",
+               "expected a table");
+  expect_error(write(head() + sw + "[linked]\n\"discretisation.nx\" = { with = \"discretisation.nx\", values = [1, 2] }\n"),
+               "linked.discretisation.nx", "also a [sweep] key");
+  expect_error(write(head() + sw + "[set]\n\"physics.mach\" = 0.1\n[linked]\n\"physics.mach\" = { with = \"discretisation.nx\", values = [0.1, 0.05] }\n"),
+               "linked.physics.mach", "also given in [set]");
+  // A value the case rejects names the linked key.
+  expect_error(write(head() + sw + "[linked]\n\"physics.mach\" = { with = \"discretisation.nx\", values = [0.1, 2.0] }\n"),
+               "linked.physics.mach", "run 'nx32'", true);
 }
 
 TEST(Tolerances, ProjectFileParsesAndEveryBandIsBounded) {
