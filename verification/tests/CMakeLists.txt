@@ -30,7 +30,8 @@ target_link_libraries(test_study_spec PRIVATE fvpm_study)
 add_dependencies(test_study_spec fvpm)
 
 foreach(study taylor_green_convergence_reduced taylor_green_methods_reduced lid_driven_cavity_methods_reduced
-              oscillating_tank_methods_reduced dam_break_reduced couette_convergence)
+              oscillating_tank_methods_reduced dam_break_reduced couette_convergence
+              taylor_green_convergence_mach_scaled_reduced)
   add_test(NAME study_${study}
            COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
                    ${CMAKE_CURRENT_SOURCE_DIR}/test_studies.py -k ${study})
@@ -44,7 +45,8 @@ set_tests_properties(study_failed_run_is_a_row PROPERTIES LABELS verification TI
   ENVIRONMENT "${FVPM_TEST_ENVIRONMENT}")
 
 foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_methods oscillating_tank_methods
-              dam_break lid_driven_cavity_methods_100 lid_driven_cavity_complex_methods lid_driven_cavity_steady)
+              dam_break lid_driven_cavity_methods_100 lid_driven_cavity_complex_methods lid_driven_cavity_steady
+              taylor_green_convergence_mach_scaled)
   add_test(NAME study_${study}
            COMMAND $<TARGET_FILE:fvpm> study ${CMAKE_SOURCE_DIR}/verification/studies/${study}.toml
                    --out ${CMAKE_BINARY_DIR}/studies/${study} --jobs 2)

@@ -29,6 +29,16 @@ EXPECTED = {
         "figures": ["figures/convergence_error_L1.png", "figures/convergence_error_L2.png"],
         "failed": [],
     },
+    "taylor_green_convergence_mach_scaled_reduced": {
+        "runs": [f"{c}_nx{n}" for c in ("none", "oger") for n in (32, 48, 64)],
+        "sections": ["## Convergence", "### error_L1", "### error_L2", "least-squares order", "95 % interval",
+                     "| linked `physics.mach` (with `discretisation.nx`) | 0.1, 0.0666667, 0.05 |"],
+        "figures": ["figures/convergence_error_L1.png", "figures/convergence_error_L2.png"],
+        "failed": [],
+        # The [linked] Mach number moves with nx (M = 3.2 / nx) and the run's file says so.
+        "overrides": {"none_nx32": "physics.mach=0.10000000000000001",
+                      "oger_nx64": "physics.mach=0.050000000000000003"},
+    },
     "couette_convergence": {
         "runs": [f"{c}_nx{n}" for c in ("none", "oger", "lind", "nestor") for n in (20, 40, 80)],
         "sections": ["## Convergence", "### error_L1", "### error_L2", "least-squares order", "95 % interval"],
@@ -99,6 +109,11 @@ def check_outputs(out, spec, r):
     assert (out / "checks.csv").exists()
     for name in spec.get("files", []):
         assert (out / name).exists(), name
+    runs = {run["name"]: run for run in metrics["runs"]}
+    for name, override in spec.get("overrides", {}).items():
+        assert override in runs[name]["overrides"], (name, runs[name]["overrides"])
+        with h5py.File(out / runs[name]["h5"], "r") as h:  # the case the run actually used
+            assert "mach = " + override.split("=")[1] in h.attrs["case_file"], name
     return report, metrics
 
 
