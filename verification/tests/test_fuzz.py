@@ -78,8 +78,11 @@ COARSE_NX = {
     "taylor_green": 16,
 }
 # Study files whose dry run loads many large cases (seconds each): fewer mutants.
+# taylor_green_convergence_mach_scaled: its dry run loads four 400^2 cases (25 s, near TIMEOUT), so no
+# mutants; its reduced variant has the same tables ([linked] included) and is fuzzed.
 SLOW_STUDIES = {"taylor_green_convergence": 1, "lid_driven_cavity_complex_methods": 3,
-                "lid_driven_cavity_methods_100": 3, "taylor_green_methods": 3}
+                "lid_driven_cavity_methods_100": 3, "taylor_green_methods": 3,
+                "taylor_green_convergence_mach_scaled": 0}
 
 VALUE_KINDS = ["wrong_type", "nan", "inf", "huge", "tiny", "zero", "negative"]
 TEXT_KINDS = ["drop_key", "duplicate_key", "unknown_key", "truncated", "garbage"]
