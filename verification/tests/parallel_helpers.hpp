@@ -32,6 +32,13 @@ inline Vec2 lattice_point(std::int64_t id, int n, double jitter) {
   return {(static_cast<double>(id % n) + 0.5 + jx) * dx, (static_cast<double>(id / n) + 0.5 + jy) * dx};
 }
 
+// The whole n x n jittered lattice, particle id = column.
+inline Points lattice(int n, double jitter) {
+  Points x(2, n * n);
+  for (int id = 0; id < n * n; ++id) x.col(id) = lattice_point(id, n, jitter);
+  return x;
+}
+
 // A displacement of up to +-amplitude per component (the "random motion" before a migration).
 inline Vec2 displacement(std::int64_t id, double amplitude, unsigned salt) {
   std::mt19937_64 rng(static_cast<std::uint64_t>(id) * 104729u + salt);

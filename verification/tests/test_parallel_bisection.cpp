@@ -13,16 +13,10 @@
 
 using namespace fvpm;
 using namespace fvpm::parallel;
-using fvpm::test::lattice_point;
+using fvpm::test::lattice;
 using fvpm::test::unit_square;
 
 namespace {
-
-Points lattice(int n, double jitter) {
-  Points x(2, n * n);
-  for (int id = 0; id < n * n; ++id) x.col(id) = lattice_point(id, n, jitter);
-  return x;
-}
 
 std::vector<int> counts(const Decomposition& dec, const Points& x) {
   std::vector<int> c(static_cast<std::size_t>(dec.ranks()), 0);

@@ -12,16 +12,10 @@
 using namespace fvpm;
 using namespace fvpm::parallel;
 using fvpm::test::GhostKey;
-using fvpm::test::lattice_point;
+using fvpm::test::lattice;
 using fvpm::test::unit_square;
 
 namespace {
-
-Points lattice(int n, double jitter) {
-  Points x(2, n * n);
-  for (int id = 0; id < n * n; ++id) x.col(id) = lattice_point(id, n, jitter);
-  return x;
-}
 
 // Every virtual rank's send lists (from the particles it owns), as the ghost set they produce.
 std::multiset<GhostKey> ghosts_from_send_lists(const Decomposition& dec, const Points& x, const Domain& d, double w) {
