@@ -1,6 +1,7 @@
 #include "app/study_report.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <cmath>
 #include <fstream>
@@ -143,16 +144,10 @@ void report_setup(std::ostream& o, const StudyResults& R) {
   std::string fixed;
   for (const auto& [k, v] : s.set_labels) fixed += (fixed.empty() ? "" : ", ") + ("`" + k + " = " + v + "`");
   o << "| fixed overrides | " << md(fixed.empty() ? "none" : fixed) << " |\n";
-  for (const auto& a : s.sweep) {
-    std::string vals;
-    for (const auto& l : a.labels) vals += (vals.empty() ? "" : ", ") + l;
-    o << "| sweep `" << a.key << "` | " << md(vals) << " |\n";
-  }
-  for (const auto& l : s.linked) {
-    std::string vals;
-    for (const auto& v : l.labels) vals += (vals.empty() ? "" : ", ") + v;
-    o << "| linked `" << l.key << "` (with `" << l.with << "`) | " << md(vals) << " |\n";
-  }
+  for (const auto& a : s.sweep) o << "| sweep `" << a.key << "` | " << md(fmt::format("{}", fmt::join(a.labels, ", "))) << " |\n";
+  for (const auto& l : s.linked)
+    o << "| linked `" << l.key << "` (with `" << l.with << "`) | " << md(fmt::format("{}", fmt::join(l.labels, ", ")))
+      << " |\n";
   o << "\nEach run is `fvpm run " << s.case_file << " --set ...` with the overrides listed in `metrics.json`; its "
        "HDF5 output and log are in `runs/`.\n\n";
 }
