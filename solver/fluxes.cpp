@@ -38,6 +38,10 @@ struct FluxEvaluator::Gathered {
 
 void FluxEvaluator::evaluate(const FluxInput& in, Rates& out) {
   gradients(in);
+  evaluate_after_gradients(in, out);
+}
+
+void FluxEvaluator::evaluate_after_gradients(const FluxInput& in, Rates& out) {
   const int M = static_cast<int>(in.geometry.neighbours().j.size());
   fmass_.resize(M);  // every entry is written by its pair (zero for a pair without a face)
   fmom_.resize(M);

@@ -61,6 +61,10 @@ class FluxEvaluator {
   void evaluate(const FluxInput& in, Rates& out);
   // Only the gradient phase of evaluate() (its guard count), for a refresh that needs no rates.
   void evaluate_gradients(const FluxInput& in) { gradients(in); }
+  // The rest of evaluate() (pair fluxes, gather) after evaluate_gradients() at the same input:
+  // together they give exactly what evaluate() gives (a refresh's evaluation reused by the next
+  // step's first stage, Solver::step()).
+  void evaluate_after_gradients(const FluxInput& in, Rates& out);
   int guard_activations() const { return guard_count_; }  // in the last evaluate()
   // Whether particle i's gradients fell back to Gamma/V in the last evaluate() (a distributed run
   // counts its owned particles' only).

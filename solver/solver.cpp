@@ -129,6 +129,7 @@ void Solver::evaluate(const ParticleState& s, double t, double dt, Rates* rates,
   move_walls(t);
   auto t0 = Clock::now();
   volumes_at_state_ = false;
+  first_stage_ready_ = false;
   geom_.compute(s.x, domain_, 2.0 * h_, volumes);
   timers_.geometry += seconds_since(t0);
   const NeighbourList& nl = geom_.neighbours();
@@ -236,8 +237,18 @@ Health Solver::step(double dt_max) {
   if (!(dt > 0.0) || !std::isfinite(dt)) return {false, fmt::format("invalid time step {:.3g}", dt)};
   diag_.guard_activations = 0;
 
-  // Stage 1 at U^n.
-  evaluate(state_, t_, dt_stable, &k1_, true);
+  // Stage 1 at U^n (from the refresh's evaluation when it is one of the same inputs).
+  if (first_stage_ready_ && reuse_refresh_ && first_stage_dt_ == dt_stable) {
+    first_stage_ready_ = false;
+    ++reused_first_stages_;
+    const auto t0 = Clock::now();
+    FluxInput fin{geom_, domain_, prim_, state_.x, xdot_, state_.volume, walls_, eos_, mu_, dx_, t_, case_->body_force(t_)};
+    flux_.evaluate_after_gradients(fin, k1_);
+    diag_.guard_activations += first_stage_guards_;
+    timers_.fluxes += seconds_since(t0);
+  } else {
+    evaluate(state_, t_, dt_stable, &k1_, true);
+  }
   if (diag_.min_spacing < opt_.min_spacing_stop) {
     const NeighbourList& nl = geom_.neighbours();
     int where = 0;
@@ -307,6 +318,10 @@ void Solver::refresh_with(double dt_stable) {
   move_walls(t_);  // a failed step may have left the walls at its stage time
   evaluate(state_, t_, dt_stable, nullptr, true, true);
   volumes_at_state_ = true;
+  // A serial step's first stage may start from here (the distributed step has its own evaluation).
+  first_stage_ready_ = !dist_;
+  first_stage_dt_ = dt_stable;
+  first_stage_guards_ = flux_.guard_activations();
   const int N = size();
   const Eigen::VectorXd mag = delta_.colwise().norm();
   const double cap = correction_->cap() * U_;
@@ -325,6 +340,7 @@ void Solver::restore(RestartPoint p) {
       state.momentum.cols() != size() || (!p.ids.empty() && p.ids.size() != std::size_t(size())))
     throw std::invalid_argument("Solver::restore: the stored state has " + std::to_string(state.size()) +
                                 " particles, the case has " + std::to_string(size()));
+  first_stage_ready_ = false;  // refresh() below evaluates the restored state
   state_ = std::move(p.state);
   if (!p.ids.empty()) ids_ = std::move(p.ids);
   t_ = p.t;

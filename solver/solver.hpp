@@ -102,6 +102,13 @@ class Solver {
   // step uses (the state, t, the correction-speed bound), so outputs and series rows do not
   // perturb the trajectory; only the step lengths shortened to reach their times do.
   void refresh();
+  // A serial step right after a refresh() at the same state (nothing stepped, restored or
+  // distributed since) and the same stable dt starts from the refresh's evaluation: its geometry,
+  // primitives, surface flags, correction and flux gradients are exactly what the first stage
+  // would compute (same inputs: state, t, walls_at(t), dt_stable), so only the rest of the fluxes
+  // runs. Off: every step evaluates its first stage (to test that the reuse changes nothing).
+  void set_refresh_reuse(bool on) { reuse_refresh_ = on; }
+  long reused_first_stages() const { return reused_first_stages_; }  // steps that reused one
   // Geometric volumes at the current state (exact, for diagnostics): those of the last refresh()
   // while the state has not moved on, else from a fresh geometry.
   std::vector<double> geometric_volume();
@@ -197,6 +204,14 @@ class Solver {
   double t_ = 0.0, dt_ = 0.0;
   long steps_ = 0;
   bool volumes_at_state_ = false;  // geom_ holds the exact volumes of state_ (set by refresh())
+  // The evaluation of the last refresh() is still in geom_, prim_, surface_, delta_, xdot_, diag_'s
+  // first-stage fields and flux_'s gradients (cleared by every evaluate() and restore()), made
+  // with stable dt first_stage_dt_ and guard count first_stage_guards_.
+  bool first_stage_ready_ = false;
+  double first_stage_dt_ = 0.0;
+  int first_stage_guards_ = 0;
+  bool reuse_refresh_ = true;
+  long reused_first_stages_ = 0;
   double max_delta_ = 0.0;
   std::vector<VoidEvent> void_events_;
 };

@@ -7,9 +7,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "run_helpers.hpp"
+#include "test_paths.hpp"
 
 using namespace fvpm;
 
@@ -137,6 +141,102 @@ TEST(RunDriver, ARefreshDoesNotChangeTheTrajectory) {
     ASSERT_EQ(a.solver->last_dt(), b.solver->last_dt()) << n;
     ASSERT_EQ(a.solver->correction_speed_bound(), b.solver->correction_speed_bound()) << n;
   }
+  EXPECT_TRUE(a.solver->state().x == b.solver->state().x);
+  EXPECT_TRUE(a.solver->state().momentum == b.solver->state().momentum);
+  EXPECT_TRUE(a.solver->state().volume == b.solver->state().volume);
+}
+
+namespace {
+
+// Every /series/ row (output_series) of a run, in order.
+struct SeriesRecorder final : RunHooks {
+  Simulation& sim;
+  explicit SeriesRecorder(Simulation& s) : sim(s) {}
+  std::vector<SeriesRow> rows;
+  void output(const OutputEvent&) override { rows.push_back(output_series(sim)); }
+  void series_row() override { rows.push_back(output_series(sim)); }
+};
+
+// Runs `sim` on its schedule with or without the first stage taken from the refresh; the rows.
+std::vector<SeriesRow> series_of(Simulation& sim, bool reuse) {
+  sim.solver->set_refresh_reuse(reuse);
+  SeriesRecorder rec(sim);
+  RunDriver driver(*sim.solver, sim.settings);
+  const DriverResult r = driver.run(rec);
+  EXPECT_TRUE(r.health.ok) << r.health.reason;
+  return rec.rows;
+}
+
+void expect_same_run(Simulation& a, Simulation& b, const std::vector<SeriesRow>& ra, const std::vector<SeriesRow>& rb) {
+  ASSERT_EQ(ra.size(), rb.size());
+  for (std::size_t k = 0; k < ra.size(); ++k) {
+    ASSERT_EQ(ra[k].size(), rb[k].size()) << k;
+    for (std::size_t q = 0; q < ra[k].size(); ++q) {
+      ASSERT_EQ(ra[k][q].first, rb[k][q].first);
+      // Bit for bit (NaN rows, e.g. a gauge that sees no liquid, equal as NaN).
+      if (!(std::isnan(ra[k][q].second) && std::isnan(rb[k][q].second))) {
+        ASSERT_EQ(ra[k][q].second, rb[k][q].second) << "row " << k << ", " << ra[k][q].first;
+      }
+    }
+  }
+  EXPECT_EQ(a.solver->steps(), b.solver->steps());
+  EXPECT_TRUE(a.solver->state().x == b.solver->state().x);
+  EXPECT_TRUE(a.solver->state().momentum == b.solver->state().momentum);
+  EXPECT_TRUE(a.solver->state().mass == b.solver->state().mass);
+  EXPECT_TRUE(a.solver->state().volume == b.solver->state().volume);
+  EXPECT_EQ(a.solver->correction_speed_bound(), b.solver->correction_speed_bound());
+}
+
+}  // namespace
+
+TEST(RunDriver, TheFirstStageFromTheRefreshIsTheEvaluatedOne) {
+  // A series row after every step (the interval below the stable step, so every step is cut to
+  // it and the correction's dt_stable differs from the step), so every step but the first of a
+  // run starts from a refresh. Lind's Fickian coefficient depends on dt_stable; the dam break
+  // has a free surface, a lifted (moving) gate, walls, gradient guards and gauges.
+  const std::vector<std::pair<std::string, std::function<Simulation()>>> runs = {
+      {"taylor_green",
+       [] {
+         return fvpm::testing::load("taylor_green", {"discretisation.nx=12", "correction.type=lind", "time.end=0.01",
+                                                     "time.output_interval=0.005", "time.series_interval=0.0001"});
+       }},
+      {"dam_break", [] {
+         return load_simulation(fvpm::testing::source_dir() + "/cases/dam_break.toml",
+                                {"discretisation.nx=15", "time.end=0.02", "time.output_interval=0.01",
+                                 "time.series_interval=0.0001"});
+       }}};
+  for (const auto& [name, load] : runs) {
+    SCOPED_TRACE(name);
+    Simulation a = load(), b = load();
+    const std::vector<SeriesRow> ra = series_of(a, false), rb = series_of(b, true);
+    EXPECT_EQ(a.solver->reused_first_stages(), 0);
+    // Every step reused the refresh of the row before it (the rows fall on every step).
+    ASSERT_EQ(long(ra.size()), a.solver->steps() + 1);
+    EXPECT_EQ(b.solver->reused_first_stages(), b.solver->steps());
+    expect_same_run(a, b, ra, rb);
+  }
+}
+
+TEST(RunDriver, ARestoredRunReusesOnlyTheRestoredRefresh) {
+  // restore() replaces the state after a refresh of another one: the next step must start from
+  // the restored state's own refresh, as an unreused run does.
+  Simulation a = small_run(), b = small_run();
+  a.solver->set_refresh_reuse(false);
+  RunHooks nothing;
+  RunDriver da(*a.solver, a.settings), db(*b.solver, b.settings);
+  ASSERT_TRUE(da.run(nothing, 0.01).health.ok);
+  ASSERT_TRUE(db.run(nothing, 0.01).health.ok);
+  RestartPoint p{a.solver->state(), a.solver->ids(), a.solver->time(), a.solver->steps(),
+                 a.solver->last_dt(), a.solver->correction_speed_bound(), a.solver->void_events()};
+  ASSERT_TRUE(b.solver->step(1.0).ok);  // b moves on, then goes back to a's state
+  b.solver->refresh();
+  b.solver->restore(p);
+  const long reused = b.solver->reused_first_stages();
+  for (int n = 0; n < 3; ++n) {
+    ASSERT_TRUE(a.solver->step(1.0).ok);
+    ASSERT_TRUE(b.solver->step(1.0).ok);
+  }
+  EXPECT_EQ(b.solver->reused_first_stages(), reused + 1);  // the first step after restore()
   EXPECT_TRUE(a.solver->state().x == b.solver->state().x);
   EXPECT_TRUE(a.solver->state().momentum == b.solver->state().momentum);
   EXPECT_TRUE(a.solver->state().volume == b.solver->state().volume);
