@@ -126,8 +126,8 @@ class RunFileOutput final : public RunHooks {
 
   void output(const OutputEvent& e) override {
     RunWriter::Batch batch(writer_, output_bytes());  // the whole output is published at once, or not at all
+    pending_rows_.push_back(output_series(sim_));
     write_pending_rows();
-    writer_.append_series(output_series(sim_));
     if (sim_.settings.snapshots || e.kind != OutputEvent::Kind::interval)
       write_snapshot(writer_, e.index, sim_);
     write_profiles(writer_, e.index, sim_);
@@ -150,7 +150,7 @@ class RunFileOutput final : public RunHooks {
     return values * sizeof(double);
   }
   void write_pending_rows() {
-    for (const SeriesRow& row : pending_rows_) writer_.append_series(row);
+    writer_.append_series_rows(pending_rows_);
     pending_rows_.clear();
   }
   bool after_step() override {

@@ -400,17 +400,20 @@ std::size_t Hdf5File::series_length(const std::string& dataset) const {
   return static_cast<std::size_t>(n);
 }
 
-void Hdf5File::write_series_element(const std::string& dataset, std::size_t length, std::size_t row, double value) {
-  if (row >= length) fail(dataset, "row " + std::to_string(row) + " beyond the length " + std::to_string(length));
+void Hdf5File::write_series_rows(const std::string& dataset, std::size_t length, std::size_t first,
+                                 const double* values, std::size_t count) {
+  if (count == 0 || first + count > length)
+    fail(dataset, "rows " + std::to_string(first) + " + " + std::to_string(count) + " beyond the length " +
+                      std::to_string(length));
   Hdf5Handle dset = open_dataset(dataset);
-  const hsize_t n = length, r = row, one = 1;
+  const hsize_t n = length, r = first, k = count;
   check(H5Dset_extent(dset.get(), &n), dataset, "cannot extend");
   Hdf5Handle fspace = check(H5Dget_space(dset.get()), H5Sclose, dataset, "cannot get the dataspace");
-  check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &r, nullptr, &one, nullptr), dataset,
-        "cannot select row " + std::to_string(row));
-  Hdf5Handle mspace = check(H5Screate_simple(1, &one, nullptr), H5Sclose, dataset, "cannot create a memory dataspace");
-  check(H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, &value), dataset,
-        "cannot write row " + std::to_string(row));
+  check(H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, &r, nullptr, &k, nullptr), dataset,
+        "cannot select rows " + std::to_string(first) + " + " + std::to_string(count));
+  Hdf5Handle mspace = check(H5Screate_simple(1, &k, nullptr), H5Sclose, dataset, "cannot create a memory dataspace");
+  check(H5Dwrite(dset.get(), H5T_NATIVE_DOUBLE, mspace.get(), fspace.get(), H5P_DEFAULT, values), dataset,
+        "cannot write rows " + std::to_string(first) + " + " + std::to_string(count));
   close_checked(mspace, dataset, "memory dataspace");
   close_checked(fspace, dataset, "dataspace");
   close_checked(dset, dataset, "dataset");

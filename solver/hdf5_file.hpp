@@ -116,7 +116,12 @@ class Hdf5File {
   // of one; one element written at `row`, the series extended to `length` first.
   void create_series(const std::string& dataset, const std::vector<double>& column);
   std::size_t series_length(const std::string& dataset) const;
-  void write_series_element(const std::string& dataset, std::size_t length, std::size_t row, double value);
+  void write_series_element(const std::string& dataset, std::size_t length, std::size_t row, double value) {
+    write_series_rows(dataset, length, row, &value, 1);
+  }
+  // `count` elements at rows first .. first + count - 1, the series extended to `length` first.
+  void write_series_rows(const std::string& dataset, std::size_t length, std::size_t first, const double* values,
+                         std::size_t count);
   void truncate_series(const std::string& dataset, std::size_t length);
 
   // Throws Hdf5Error "<file>: '<object>': <what> (HDF5: <innermost error>)".

@@ -11,6 +11,7 @@
 #include <limits>
 #include <optional>
 #include <string_view>
+#include <unordered_map>
 
 #include "solver/hdf5_file.hpp"
 #include "solver/run_file_schema.hpp"
@@ -213,33 +214,50 @@ void RunWriter::write_walls(int index, const WallLines& walls) {
   batch.commit();
 }
 
-void RunWriter::append_series(const std::vector<std::pair<std::string, double>>& values) {
-  for (std::size_t i = 0; i < values.size(); ++i) {
-    const std::string& name = values[i].first;
-    if (!valid_link_name(name)) fail_early(path_, "invalid series name '" + name + "'");
-    for (std::size_t j = 0; j < i; ++j)
-      if (values[j].first == name) fail_early(path_, "duplicate series name '" + name + "'");
-  }
+void RunWriter::append_series(const std::vector<std::pair<std::string, double>>& values) { append_series_rows({values}); }
+
+void RunWriter::append_series_rows(const std::vector<std::vector<std::pair<std::string, double>>>& rows) {
+  for (const auto& values : rows)
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      const std::string& name = values[i].first;
+      if (!valid_link_name(name)) fail_early(path_, "invalid series name '" + name + "'");
+      for (std::size_t j = 0; j < i; ++j)
+        if (values[j].first == name) fail_early(path_, "duplicate series name '" + name + "'");
+    }
+  if (rows.empty()) return;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const std::size_t row = rows_, new_length = row + 1;
-  auto value_of = [&](const std::string& name) {
-    for (const auto& [n, v] : values)
-      if (n == name) return v;
-    return nan;
-  };
+  const std::size_t first = rows_, k = rows.size(), new_length = first + k;
+  // The columns of the new rows: the known series, then new ones in the order first seen (as
+  // row-by-row appends would create them), NaN where a row lacks the name.
+  std::vector<std::string> names = series_names_;
+  std::unordered_map<std::string, std::size_t> column_of;
+  for (std::size_t c = 0; c < names.size(); ++c) column_of.emplace(names[c], c);
+  std::vector<std::size_t> first_seen(names.size(), 0);
+  std::vector<std::vector<double>> columns(names.size(), std::vector<double>(k, nan));
+  for (std::size_t r = 0; r < k; ++r)
+    for (const auto& [name, value] : rows[r]) {
+      auto [it, added] = column_of.emplace(name, names.size());
+      if (added) {
+        names.push_back(name);
+        first_seen.push_back(r);
+        columns.emplace_back(k, nan);
+      }
+      columns[it->second][r] = value;
+    }
 
   Batch batch(*this);
   Hdf5File& f = file();
   // Known series: grow to the new length (absolute, so a retried call after a failure is
-  // harmless) and write this row's value, or NaN if the name is absent from this call.
-  for (const std::string& name : series_names_) f.write_series_element(series_path(name), new_length, row, value_of(name));
-  // New series: created at the new length, NaN for the rows before this one.
-  for (const auto& [name, value] : values) {
-    if (std::find(series_names_.begin(), series_names_.end(), name) != series_names_.end()) continue;
-    std::vector<double> column(new_length, nan);
-    column.back() = value;
-    f.create_series(series_path(name), column);
-    series_names_.push_back(name);  // (restored if the session is dropped)
+  // harmless) and write the rows' values.
+  const std::size_t known = series_names_.size();
+  for (std::size_t c = 0; c < known; ++c)
+    f.write_series_rows(series_path(names[c]), new_length, first, columns[c].data(), k);
+  // New series: created at the new length, NaN for the rows before their first.
+  for (std::size_t c = known; c < names.size(); ++c) {
+    std::vector<double> column(first + first_seen[c], nan);
+    column.insert(column.end(), columns[c].begin() + std::ptrdiff_t(first_seen[c]), columns[c].end());
+    f.create_series(series_path(names[c]), column);
+    series_names_.push_back(names[c]);  // (restored if the session is dropped)
   }
   batch.commit();
   rows_ = new_length;

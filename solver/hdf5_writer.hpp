@@ -66,6 +66,9 @@ class RunWriter {
   // Appends one row to every /series/<name>. Names first seen later are back-filled with NaN;
   // names missing from a later call get NaN for that row. All series keep equal length.
   void append_series(const std::vector<std::pair<std::string, double>>& values);
+  // The same as append_series() for each row in turn, with one extension and one write per series
+  // (instead of one per row and series).
+  void append_series_rows(const std::vector<std::vector<std::pair<std::string, double>>>& rows);
 
   // Writes (replaces) a dataset at an absolute path such as "/profiles/000003/u_vertical".
   // Intermediate groups are created.
