@@ -27,7 +27,7 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
   lo.array() -= R + 3 * c;
   hi.array() += R + 3 * c;
   const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / c)), ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / c));
-  std::vector<int> cell(static_cast<std::size_t>(nx) * ny, 0);  // 0 uncovered, 1 covered, 2 outside (filled)
+  std::vector<int> cell(static_cast<std::size_t>(nx) * ny, 0);  // 0 uncovered, 1 covered, >= 2 filled (below)
   const int rc = static_cast<int>(std::ceil(R / c));
   // Painted in parallel by strips of rows: each thread paints only its own rows, of every disc that
   // reaches them, so no cell is written by two threads.
@@ -45,59 +45,46 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
         }
     }
   }
-  // Flood fill of the uncovered cells connected to the border.
+  // Each surface particle looks along its outward normal, just beyond its support, for the first
+  // uncovered cell; its 4-connected uncovered component is a void when it does not reach the grid
+  // border and its area is at most void_max_area. Each component is filled once, from the first
+  // probe that meets it, and only until it proves not to be a void (it reaches the border, or
+  // outgrows the area): the whole outside is never filled. Cells filled get 2 + the fill's index;
+  // a fill that meets an earlier one's cells is that (open) component again: a closed fill would
+  // have taken every cell connected to them.
+  const double amax = p.void_max_area * in.dx * in.dx;
+  std::vector<char> is_void;  // per fill
   std::vector<int> stack;
-  auto push = [&](int x, int y) {
-    const std::size_t k = static_cast<std::size_t>(y) * nx + x;
-    if (cell[k] == 0) {
-      cell[k] = 2;
-      stack.push_back(static_cast<int>(k));
-    }
-  };
-  for (int x = 0; x < nx; ++x) {
-    push(x, 0);
-    push(x, ny - 1);
-  }
-  for (int y = 0; y < ny; ++y) {
-    push(0, y);
-    push(nx - 1, y);
-  }
-  while (!stack.empty()) {
-    const int k = stack.back();
-    stack.pop_back();
-    const int x = k % nx, y = k / nx;
-    if (x > 0) push(x - 1, y);
-    if (x + 1 < nx) push(x + 1, y);
-    if (y > 0) push(x, y - 1);
-    if (y + 1 < ny) push(x, y + 1);
-  }
-  // Areas of the enclosed components (label them 3, 4, ...).
-  std::vector<double> area;
-  std::vector<int> label(cell.size(), -1);
-  for (std::size_t k0 = 0; k0 < cell.size(); ++k0) {
-    if (cell[k0] != 0 || label[k0] >= 0) continue;
-    const int id = static_cast<int>(area.size());
-    area.push_back(0.0);
+  auto fill = [&](std::size_t k0) {
+    const int id = static_cast<int>(is_void.size());
+    const int mark = 2 + id;
+    double area = 0.0;  // c^2 added once per cell, as a whole-grid labelling would
+    bool open = false;  // reaches the border or outgrows amax
+    cell[k0] = mark;
     stack.assign(1, static_cast<int>(k0));
-    label[k0] = id;
-    while (!stack.empty()) {
+    while (!stack.empty() && !open) {
       const int k = stack.back();
       stack.pop_back();
-      area[id] += c * c;
+      area += c * c;
       const int x = k % nx, y = k / nx;
-      const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
-      for (const auto& q : nb) {
-        if (q[0] < 0 || q[0] >= nx || q[1] < 0 || q[1] >= ny) continue;
-        const std::size_t kk = static_cast<std::size_t>(q[1]) * nx + q[0];
-        if (cell[kk] == 0 && label[kk] < 0) {
-          label[kk] = id;
-          stack.push_back(static_cast<int>(kk));
+      if (x == 0 || x == nx - 1 || y == 0 || y == ny - 1 || area > amax) {
+        open = true;
+        break;
+      }
+      const int nb[4] = {k - 1, k + 1, k - nx, k + nx};  // all inside: k is not on the border
+      for (const int kk : nb) {
+        int& v = cell[static_cast<std::size_t>(kk)];
+        if (v == 0) {
+          v = mark;
+          stack.push_back(kk);
+        } else if (v >= 2 && v != mark) {
+          open = true;  // an earlier fill's cell: the same component, which that fill found open
         }
       }
     }
-  }
-  // Each surface particle looks along its outward normal, just beyond its support.
-  const double amax = p.void_max_area * in.dx * in.dx;
+    is_void.push_back(open ? 0 : 1);
+    return id;
+  };
   for (int i = 0; i < N; ++i) {
     if (!in.surface[i]) continue;
     const Vec2 b = g.free_surface_vector(i);
@@ -109,7 +96,8 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
       if (x < 0 || x >= nx || y < 0 || y >= ny) break;
       const std::size_t k = static_cast<std::size_t>(y) * nx + x;
       if (cell[k] == 1) continue;  // still covered (grid resolution): look further out
-      if (cell[k] == 0 && label[k] >= 0 && area[label[k]] <= amax) kind[i] = SurfaceKind::void_rim;
+      const int id = cell[k] == 0 ? fill(k) : cell[k] - 2;
+      if (is_void[static_cast<std::size_t>(id)]) kind[i] = SurfaceKind::void_rim;
       break;
     }
   }

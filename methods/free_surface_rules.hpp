@@ -9,7 +9,9 @@
 //    implementation): the union of supports is painted on an occupancy grid (cell dx/4), the
 //    uncovered cells are flood-filled from the grid border, and a surface particle whose outward
 //    normal beta_fs/|beta_fs| points into an uncovered region that is NOT reached from the border
-//    and is smaller than void_max_area (dx^2) is a void. In a case without a physical free surface
+//    and is smaller than void_max_area (dx^2) is a void (each region met by a normal is filled from
+//    there only until it reaches the border or outgrows void_max_area; the same decision as
+//    filling the whole outside). In a case without a physical free surface
 //    (periodic or closed) every surface particle is a void.
 // 2. Physical surface particles keep only the tangential component of delta (Eq. 8 with the normal
 //    beta_fs/|beta_fs|; sum_j Gamma_ij alone would include the wall part next to walls).

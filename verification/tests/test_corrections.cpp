@@ -373,6 +373,118 @@ TEST(WallTerm, NestorIsNotSegmentInvariant) {
   }
 }
 
+namespace {
+
+// The classification as it was until 2026-12-24 (methods/free_surface_rules.hpp, rule 1), for
+// comparison: the same occupancy grid, then the whole outside flood-filled from the border and
+// every enclosed component labelled with its area, before the probes look.
+std::vector<SurfaceKind> classify_by_whole_grid(const CorrectionContext& in, const SurfaceParams& p) {
+  const int N = static_cast<int>(in.x.cols());
+  std::vector<SurfaceKind> kind(N, SurfaceKind::interior);
+  for (int i = 0; i < N; ++i)
+    if (in.surface[i]) kind[i] = SurfaceKind::physical;
+  const double R = 2.0 * in.h, c = 0.25 * in.dx;
+  Vec2 lo = in.x.rowwise().minCoeff(), hi = in.x.rowwise().maxCoeff();
+  lo.array() -= R + 3 * c;
+  hi.array() += R + 3 * c;
+  const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / c)), ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / c));
+  std::vector<int> cell(std::size_t(nx) * ny, 0);  // 0 uncovered, 1 covered, 2 outside
+  const int rc = static_cast<int>(std::ceil(R / c));
+  for (int i = 0; i < N; ++i) {
+    const double px = (in.x(0, i) - lo.x()) / c - 0.5, py = (in.x(1, i) - lo.y()) / c - 0.5;
+    const int cx = static_cast<int>(std::lround(px)), cy = static_cast<int>(std::lround(py));
+    for (int y = std::max(0, cy - rc); y <= std::min(ny - 1, cy + rc); ++y)
+      for (int x = std::max(0, cx - rc); x <= std::min(nx - 1, cx + rc); ++x)
+        if (((x - px) * c) * ((x - px) * c) + ((y - py) * c) * ((y - py) * c) < R * R) cell[std::size_t(y) * nx + x] = 1;
+  }
+  std::vector<int> label(cell.size(), -1);
+  std::vector<double> area;
+  std::vector<int> stack;
+  // Components of the uncovered cells: the ones touching the border are the outside (2).
+  for (std::size_t k0 = 0; k0 < cell.size(); ++k0) {
+    if (cell[k0] != 0 || label[k0] >= 0) continue;
+    const int id = static_cast<int>(area.size());
+    area.push_back(0.0);
+    bool outside = false;
+    std::vector<int> members;
+    stack.assign(1, static_cast<int>(k0));
+    label[k0] = id;
+    while (!stack.empty()) {
+      const int k = stack.back();
+      stack.pop_back();
+      members.push_back(k);
+      area[id] += c * c;
+      const int x = k % nx, y = k / nx;
+      outside = outside || x == 0 || y == 0 || x == nx - 1 || y == ny - 1;
+      const int nb[4][2] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
+      for (const auto& q : nb) {
+        if (q[0] < 0 || q[0] >= nx || q[1] < 0 || q[1] >= ny) continue;
+        const std::size_t kk = std::size_t(q[1]) * nx + q[0];
+        if (cell[kk] == 0 && label[kk] < 0) {
+          label[kk] = id;
+          stack.push_back(static_cast<int>(kk));
+        }
+      }
+    }
+    if (outside)
+      for (int k : members) cell[std::size_t(k)] = 2;
+  }
+  const double amax = p.void_max_area * in.dx * in.dx;
+  for (int i = 0; i < N; ++i) {
+    if (!in.surface[i] || in.geometry.free_surface_vector(i).norm() == 0.0) continue;
+    const Vec2 n = in.geometry.free_surface_vector(i).normalized();
+    for (double s = R + 0.5 * c; s <= R + 4.0 * c; s += 0.5 * c) {
+      const Vec2 q = Vec2(in.x.col(i)) + s * n;
+      const int x = static_cast<int>(std::floor((q.x() - lo.x()) / c)), y = static_cast<int>(std::floor((q.y() - lo.y()) / c));
+      if (x < 0 || x >= nx || y < 0 || y >= ny) break;
+      const std::size_t k = std::size_t(y) * nx + x;
+      if (cell[k] == 1) continue;
+      if (cell[k] == 0 && area[std::size_t(label[k])] <= amax) kind[i] = SurfaceKind::void_rim;
+      break;
+    }
+  }
+  return kind;
+}
+
+}  // namespace
+
+TEST(FreeSurface, TheClassificationFillsOnlyWhatTheProbesMeet) {
+  // Since 2026-12-24 the classification fills from the probes, only until a component proves open;
+  // it must classify exactly as the whole-grid labelling. An open tank 48 x 24 with holes of 2 x 2
+  // (covered), 3 x 3, 4 x 4, 5 x 5 and 7 x 7 particles and a notch open to the surface, jittered
+  // (seeded), under void_max_area from 0.5 to 100 dx^2 (so each hole is a void under some and
+  // surface under others).
+  const auto holes = [](int a, int b) {
+    const auto in = [&](int a0, int b0, int n) { return a >= a0 && a < a0 + n && b >= b0 && b < b0 + n; };
+    return in(3, 3, 2) || in(9, 4, 3) || in(16, 10, 4) || in(25, 3, 5) || in(34, 9, 7) ||
+           (a >= 44 && a <= 45 && b >= 17);
+  };
+  int voids = 0, physical = 0;
+  for (int seed = 0; seed < 3; ++seed) {
+    Scene s = open_tank_lattice(48, 24, 0.02, holes);
+    for (int i = 0; i < s.x.cols(); ++i)
+      s.x.col(i) += 0.15 * s.dx * Vec2(std::sin(7.0 * i + seed), std::cos(3.0 * i + 2.0 * seed));
+    s.build();
+    const CorrectionContext in = s.input();
+    for (double amax : {0.5, 2.0, 4.0, 8.0, 16.0, 100.0}) {
+      SurfaceParams p;
+      p.void_max_area = amax;
+      std::vector<SurfaceKind> kind;
+      classify_surface(in, p, kind);
+      const std::vector<SurfaceKind> ref = classify_by_whole_grid(in, p);
+      ASSERT_EQ(kind.size(), ref.size());
+      for (std::size_t i = 0; i < ref.size(); ++i) {
+        ASSERT_EQ(int(kind[i]), int(ref[i])) << "seed " << seed << ", void_max_area " << amax << ", particle " << i;
+        voids += kind[i] == SurfaceKind::void_rim;
+        physical += kind[i] == SurfaceKind::physical;
+      }
+    }
+  }
+  // Both outcomes occur (else the comparison would prove little).
+  EXPECT_GT(voids, 100);
+  EXPECT_GT(physical, 100);
+}
+
 TEST(FreeSurface, ProjectionRemovesTheNormalComponentAndVoidsAreNonPhysical) {
   // Open tank 1 x 0.5 (walls left, bottom, right), 40 x 20 lattice, with a hole of 3 x 3 particles
   // removed from the middle of the fluid (a 2 x 2 hole stays covered: its centre is 1.58 dx < R from
