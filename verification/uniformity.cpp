@@ -159,6 +159,32 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Ge
   // count, and those have their nearest particle in the 3 x 3 buckets around them.
   const int reach = free_surface_case ? 1 : 2;
   const bool closed = domain.closed && !free_surface_case;
+  const auto around = [&](int ix, int iy, auto&& visit) {  // the buckets within `reach` of (ix, iy)
+    for (int dy = -reach; dy <= reach; ++dy)
+      for (int dxb = -reach; dxb <= reach; ++dxb) {
+        int xx = ix + dxb, yy = iy + dy;
+        if (domain.periodic[0]) xx = ((xx % bx) + bx) % bx;
+        if (domain.periodic[1]) yy = ((yy % by) + by) % by;
+        if (xx < 0 || xx >= bx || yy < 0 || yy >= by) continue;
+        visit(bucket[static_cast<std::size_t>(yy) * bx + xx]);
+      }
+  };
+  // With a free surface only the buckets with a particle around them hold points that count (most
+  // of a dam-break tank is air): the others are skipped before their candidates are gathered. The
+  // bucket of a grid point is that of its column and of its row.
+  std::vector<char> occupied(bucket.size(), 1);
+  if (free_surface_case)
+    for (int iy = 0; iy < by; ++iy)
+      for (int ix = 0; ix < bx; ++ix) {
+        bool any = false;
+        around(ix, iy, [&](const std::vector<int>& bk) { any = any || !bk.empty(); });
+        occupied[static_cast<std::size_t>(iy) * bx + ix] = any;
+      }
+  std::vector<int> row_bucket(static_cast<std::size_t>(gy));
+  for (int b = 0; b < gy; ++b) {
+    int ix;
+    bucket_of(Vec2(lo.x(), lo.y() + b * gstep), ix, row_bucket[static_cast<std::size_t>(b)]);
+  }
   double vmax = 0.0;
 #pragma omp parallel reduction(max : vmax)
   {
@@ -167,24 +193,18 @@ UniformityMetrics uniformity_metrics(const Points& x, const Scalars& V, const Ge
 #pragma omp for schedule(static)
     for (int a = 0; a < gx; ++a) {
       cand_ix = -1;
+      int ix, iy_unused;
+      bucket_of(Vec2(lo.x() + a * gstep, lo.y()), ix, iy_unused);
       for (int b = 0; b < gy; ++b) {
+        const int iy = row_bucket[static_cast<std::size_t>(b)];
+        if (!occupied[static_cast<std::size_t>(iy) * bx + ix]) continue;  // nothing within R
         const Vec2 p(lo.x() + a * gstep, lo.y() + b * gstep);  // includes the lattice's empty corners
         if (closed && !inside_closed_walls(p, domain.segments)) continue;
-        int ix, iy;
-        bucket_of(p, ix, iy);
         if (ix != cand_ix || iy != cand_iy) {  // consecutive points mostly share a bucket
           cand_ix = ix;
           cand_iy = iy;
           cand.clear();
-          for (int dy = -reach; dy <= reach; ++dy)
-            for (int dxb = -reach; dxb <= reach; ++dxb) {
-              int xx = ix + dxb, yy = iy + dy;
-              if (domain.periodic[0]) xx = ((xx % bx) + bx) % bx;
-              if (domain.periodic[1]) yy = ((yy % by) + by) % by;
-              if (xx < 0 || xx >= bx || yy < 0 || yy >= by) continue;
-              const auto& bk = bucket[static_cast<std::size_t>(yy) * bx + xx];
-              cand.insert(cand.end(), bk.begin(), bk.end());
-            }
+          around(ix, iy, [&](const std::vector<int>& bk) { cand.insert(cand.end(), bk.begin(), bk.end()); });
         }
         if (free_surface_case && cand.empty()) continue;  // nothing within R
         double best = 4.0 * R * R;
