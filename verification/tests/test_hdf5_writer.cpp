@@ -313,6 +313,42 @@ TEST_F(Hdf5WriterTest, SeriesBackFillAndMissingNamesGetNaN) {
   expect_values(m.values, {kNaN, 5.0, kNaN, 4.0}, "mass");
 }
 
+TEST_F(Hdf5WriterTest, SeriesRowsAtOnceAreTheRowsOneByOne) {
+  // append_series_rows (an output's pending rows in one write per series) against the same rows
+  // appended one by one: names first seen within the batch, absent from some rows, in any order,
+  // a batch crossing a chunk boundary, and a batch after single rows.
+  std::vector<std::vector<std::pair<std::string, double>>> first = {{{"t", 0.0}, {"e", 1.0}}}, batch;
+  for (int k = 1; k < 300; ++k) {  // across the 256-row chunk
+    std::vector<std::pair<std::string, double>> row = {{"t", 0.1 * k}};
+    if (k % 3 != 0) row.emplace_back("e", 1.0 / k);
+    if (k >= 5 && k % 2 == 1) row.insert(row.begin(), {"late", -double(k)});
+    if (k == 280) row.emplace_back("last", 3.5);
+    batch.push_back(row);
+  }
+  const auto single = dir_ / "single.h5", rows = dir_ / "rows.h5";
+  {
+    RunWriter a(single.string(), {}), b(rows.string(), {});
+    for (const auto& r : first) {
+      a.append_series(r);
+      b.append_series(r);
+    }
+    for (const auto& r : batch) a.append_series(r);
+    b.append_series_rows(batch);
+    EXPECT_EQ(a.series_length(), 300u);
+    EXPECT_EQ(b.series_length(), 300u);
+  }
+  auto fa = open_file(single), fb = open_file(rows);
+  for (const std::string name : {"t", "e", "late", "last"}) {
+    const Data da = read_dataset(fa, "/series/" + name), db = read_dataset(fb, "/series/" + name);
+    EXPECT_EQ(da.dims, db.dims) << name;
+    EXPECT_EQ(da.max_dims, db.max_dims) << name;
+    EXPECT_TRUE(db.chunked) << name;
+    expect_values(db.values, da.values, name);
+  }
+  EXPECT_TRUE(std::isnan(read_dataset(fb, "/series/late").values[4]));
+  EXPECT_EQ(read_dataset(fb, "/series/late").values[5], -5.0);
+}
+
 TEST_F(Hdf5WriterTest, ContinueKeepsTheFirstOutputsAndRows) {
   const std::vector<double> x{1.0, 2.0};
   {
