@@ -38,11 +38,16 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
     for (int i = 0; i < N; ++i) {
       const double px = (in.x(0, i) - lo.x()) / c - 0.5, py = (in.x(1, i) - lo.y()) / c - 0.5;
       const int cx = static_cast<int>(std::lround(px)), cy = static_cast<int>(std::lround(py));
-      for (int y = std::max(y0, cy - rc); y <= std::min(y1 - 1, cy + rc); ++y)
-        for (int x = std::max(0, cx - rc); x <= std::min(nx - 1, cx + rc); ++x) {
-          const double ddx = (x - px) * c, ddy = (y - py) * c;
-          if (ddx * ddx + ddy * ddy < R * R) cell[static_cast<std::size_t>(y) * nx + x] = 1;
+      const int xa = std::max(0, cx - rc), xb = std::min(nx - 1, cx + rc);
+      for (int y = std::max(y0, cy - rc); y <= std::min(y1 - 1, cy + rc); ++y) {
+        const double ddy = (y - py) * c;
+        int* row = cell.data() + static_cast<std::ptrdiff_t>(y) * nx;
+        // Without a branch, so that the compiler vectorises the row (the same operations per cell).
+        for (int x = xa; x <= xb; ++x) {
+          const double ddx = (x - px) * c;
+          row[x] |= static_cast<int>(ddx * ddx + ddy * ddy < R * R);
         }
+      }
     }
   }
   // Each surface particle looks along its outward normal, just beyond its support, for the first
