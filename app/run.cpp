@@ -561,25 +561,37 @@ ResumePoint read_resume_point(const std::string& file, const RunFile& rf, const 
   return p;
 }
 
-// Continues the run in its own file from the resume point (exit status of the run).
-int continue_run(const std::string& file, const RunFile& rf, Simulation& sim, const ResumePoint& p, bool quiet) {
+// Continues the run in its own file from the resume point (exit status of the run). started(status)
+// is called once the file is open for the continuation (kExitOk) or with the status of the failure
+// to open it; the run goes on only if it returns true (a distributed resume agrees there).
+int continue_run(const std::string& file, const RunFile& rf, Simulation& sim, const ResumePoint& p, bool quiet,
+                 const std::function<bool(int)>& started) {
   const Solver& s = *sim.solver;
   const double ts = sim.flow_case->time_scale();
-  RunWriter writer(file, RunWriter::Continue{p.snapshot + 1, p.series_rows});
-  RunWriter::Batch batch(writer);
-  writer.set_root_attribute("case_file", sim.config.resolved_text());
-  writer.set_root_attribute("resumes", rf.number_or("resumes", 0) + 1);
-  writer.set_root_attribute("resumed_from_time", s.time() / ts);
-  writer.set_root_attribute("support_radius", 2.0 * s.smoothing_length());  // absent from files before schema 4
-  mark_writer(writer);
-  batch.commit();
+  std::optional<RunWriter> opened;
+  try {
+    opened.emplace(file, RunWriter::Continue{p.snapshot + 1, p.series_rows});
+    RunWriter& writer = *opened;
+    RunWriter::Batch batch(writer);
+    writer.set_root_attribute("case_file", sim.config.resolved_text());
+    writer.set_root_attribute("resumes", rf.number_or("resumes", 0) + 1);
+    writer.set_root_attribute("resumed_from_time", s.time() / ts);
+    writer.set_root_attribute("support_radius", 2.0 * s.smoothing_length());  // absent from files before schema 4
+    mark_writer(writer);
+    batch.commit();
+  } catch (const std::exception& e) {
+    const int status = report_runtime_error(e);
+    started(status);
+    return status;
+  }
+  if (!started(kExitOk)) return kExitError;  // (distributed: another rank could not go on)
   if (!quiet) {
     std::fprintf(stderr, "fvpm: resuming %s from output %d at t = %.6g (step %ld) to t = %.6g\n", file.c_str(),
                  p.snapshot, s.time() / ts, s.steps(), sim.settings.end / ts);
     for (const auto& n : p.notes)
       std::fprintf(stderr, "fvpm: note: %s; not bit-identical to an uninterrupted run\n", n.c_str());
   }
-  return advance(sim, writer, p.snapshot + 1, file, quiet, rf.number_or("wall_time", 0.0));
+  return advance(sim, *opened, p.snapshot + 1, file, quiet, rf.number_or("wall_time", 0.0));
 }
 
 // Records the end of a killed run that had written its last output (exit status 0).
@@ -598,41 +610,100 @@ int finish_run(const std::string& file, const RunFile& rf, Simulation& sim, cons
 }  // namespace
 
 int resume_command(const ResumeCommand& cmd) {
-  if (const int ranks = launched_ranks(); ranks > 1) return refuse_distributed_resume(cmd.file, ranks);
+  if (const int ranks = launched_ranks(); ranks > 1) return resume_distributed(cmd, ranks);
+  return resume_on_ranks(cmd, ResumeRanks{});
+}
+
+// Serially (ResumeRanks' defaults) or on every rank of a distributed resume: only the root takes
+// the lock, prints and writes; the others read the same file, restore the same state and follow
+// the same schedule. After each phase the ranks agree on the largest status, so that a refusal
+// ends every rank with the same status (the root's message, printed once).
+int resume_on_ranks(const ResumeCommand& cmd, const ResumeRanks& ranks) {
   const std::string& file = cmd.file;
+  const bool root = ranks.root;
+  int status = kExitOk;
+  std::string why;  // this rank's reason for `status` (the root prints its own)
+  auto fail = [&](int s, std::string message) {
+    status = s;
+    why = std::move(message);
+  };
+  // The largest status over the ranks; not ok: the root's message (once), or, if only another rank
+  // failed, that there was one.
+  auto all_ok = [&]() {
+    const int agreed = ranks.agree(status);
+    if (agreed != kExitOk && root)
+      std::cerr << "fvpm: error: " << (status != kExitOk ? why : file + ": another MPI rank could not continue it")
+                << "\n";
+    status = agreed;
+    return agreed == kExitOk;
+  };
   // The lock before the file is read: a second writer may not change it under us.
   std::optional<OutputLock> lock;
-  try {
-    lock.emplace(file);
-  } catch (const OutputLocked& e) {
-    return report_bad_input(e.what());
-  } catch (const std::exception& e) {
-    if (std::filesystem::exists(file)) return report_runtime_error(e);  // else: named as missing below
+  if (root) {
+    try {
+      lock.emplace(file);
+    } catch (const OutputLocked& e) {
+      fail(kExitBadInput, e.what());
+    } catch (const std::exception& e) {
+      if (std::filesystem::exists(file)) fail(kExitError, e.what());  // else: named as missing below
+    }
   }
+  if (!all_ok()) return status;
   RunFile rf;
-  try {
-    rf = read_run_file(file);
-  } catch (const std::exception& e) {
-    return report_bad_input(e.what());
-  }
-  if (const std::string why = resume_refusal(rf, cmd); !why.empty()) return report_bad_input(file + ": " + why);
-  std::optional<Simulation> loaded = load_or_report([&] {
-    return load_simulation_from_string(rf.text_or("case_file", ""), file + " (attribute case_file)", cmd.overrides);
-  });
-  if (!loaded) return kExitBadInput;
-  Simulation& sim = *loaded;
+  std::optional<Simulation> loaded;
   ResumePoint point;
   try {
-    point = read_resume_point(file, rf, sim);
-    sim.solver->restore(point.restart);
-  } catch (const std::exception& e) {
-    return report_bad_input(e.what());
+    rf = read_run_file(file);
+    if (const std::string refusal = resume_refusal(rf, cmd); !refusal.empty()) throw ResumeError(file + ": " + refusal);
+    try {
+      loaded = load_simulation_from_string(rf.text_or("case_file", ""), file + " (attribute case_file)", cmd.overrides);
+    } catch (const ConfigError&) {
+      throw;
+    } catch (const std::exception& e) {  // a defect (a check missing): exit 1
+      fail(kExitError, file + ": cannot set up the case: " + e.what());
+    }
+    if (loaded) {
+      point = read_resume_point(file, rf, *loaded);
+      loaded->solver->restore(point.restart);
+      if (!point.finished) {
+        if (std::string refusal = ranks.refusal(*loaded); !refusal.empty()) fail(kExitBadInput, std::move(refusal));
+      }
+    }
+  } catch (const std::exception& e) {  // ConfigError (its message names the file), ResumeError, an unreadable file
+    fail(kExitBadInput, e.what());
   }
+  if (!all_ok()) return status;
+  Simulation& sim = *loaded;
+  if (point.finished) {
+    if (!root) return kExitOk;
+    try {
+      return finish_run(file, rf, sim, point, cmd.quiet);
+    } catch (const std::exception& e) {
+      return report_runtime_error(e);
+    }
+  }
+  ranks.distribute(sim);
+  const auto start = Clock::now();
+  if (!root) {  // the root writes the file; the others compute with it (no-op hooks)
+    if (const int started = ranks.agree(kExitOk); started != kExitOk) return started;
+    RunHooks quiet;
+    RunDriver driver(*sim.solver, sim.settings, point.snapshot + 1);
+    status = driver.run(quiet).health.ok ? kExitOk : kExitBreakdown;
+    ranks.ran(sim, seconds_since(start));
+    return status;
+  }
+  bool running = false;
   try {
-    if (point.finished) return finish_run(file, rf, sim, point, cmd.quiet);
-    return continue_run(file, rf, sim, point, cmd.quiet);
+    status = continue_run(file, rf, sim, point, cmd.quiet, [&](int s) {
+      running = ranks.agree(s) == kExitOk;
+      return running;
+    });
+    if (running) ranks.ran(sim, seconds_since(start));
+    return status;
   } catch (const std::exception& e) {
-    return report_runtime_error(e);
+    const int error = report_runtime_error(e);
+    if (running) ranks.abort(error);  // the other ranks wait in a collective
+    return error;
   }
 }
 

@@ -36,7 +36,25 @@ struct ResumeCommand {
   std::vector<std::string> overrides;
   bool quiet = false;
 };
+// Under mpirun with more than one rank: resume_distributed() (app/run_distributed.hpp).
 int resume_command(const ResumeCommand& cmd);
+
+// What differs between the ranks of a resume (the defaults: a serial resume). Every rank reads the
+// file and restores the whole state (replicated); the root takes the lock, prints and writes.
+struct ResumeRanks {
+  bool root = true;
+  // Collective: the largest of the ranks' statuses (each rank learns whether all can go on).
+  std::function<int(int)> agree = [](int status) { return status; };
+  // After restore(): why the run cannot go on on these ranks ("" if it can; exit 2).
+  std::function<std::string(Simulation&)> refusal = [](Simulation&) { return std::string(); };
+  // Collective, once every rank passed refusal(): spread the restored solver over the ranks.
+  std::function<void(Simulation&)> distribute = [](Simulation&) {};
+  // A runtime error on the root while the others run (they wait in a collective): end them all.
+  std::function<void(int)> abort = [](int) {};
+  // Collective, on every rank after the run (also a breakdown): the run took `wall` seconds.
+  std::function<void(const Simulation&, double)> ran = [](const Simulation&, double) {};
+};
+int resume_on_ranks(const ResumeCommand& cmd, const ResumeRanks& ranks);
 
 // Seconds as HH:MM:SS ("--:--:--" if unknown): the progress lines of fvpm run and fvpm study.
 std::string hms(double seconds);

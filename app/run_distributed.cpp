@@ -74,9 +74,38 @@ int launched_ranks() {
   return n > 0 ? n : env_int("PMI_SIZE", 1);
 }
 
-int refuse_distributed_resume(const std::string& file, int ranks) {
-  return refuse(launched_rank() == 0, file + ": fvpm resume is not distributed yet (started on " + std::to_string(ranks) +
-                                          " MPI ranks); resume it without mpirun");
+int resume_distributed(const ResumeCommand& cmd, int ranks) {
+#if !FVPM_MPI
+  return refuse(launched_rank() == 0, cmd.file + ": started on " + std::to_string(ranks) +
+                                          " MPI ranks, but this fvpm was built without MPI (FVPM_MPI=OFF); resume it without mpirun");
+#else
+  (void)ranks;  // the environment's count; MPI's is authoritative
+  int argc = 0;
+  char** argv = nullptr;
+  parallel::MpiSession session(argc, argv);
+  parallel::MpiCommunicator comm;
+  ResumeRanks on;
+  on.root = comm.rank() == 0;
+  on.agree = [&](int status) {
+    double v = status;
+    comm.max(std::span<double>(&v, 1));
+    return static_cast<int>(v);
+  };
+  on.refusal = [&](Simulation& sim) {
+    const std::string why = distribution_refusal(sim, comm.size());
+    return why.empty() ? why : cmd.file + ": cannot resume on " + std::to_string(comm.size()) + " MPI ranks: " + why;
+  };
+  on.distribute = [&](Simulation& sim) { sim.solver->distribute(comm, sim.solver->halo_width()); };
+  on.abort = [&](int status) { comm.abort(status); };
+  on.ran = [&](const Simulation& sim, double wall) { report_distribution(*sim.solver, comm, cmd.quiet, wall); };
+  try {
+    return resume_on_ranks(cmd, on);
+  } catch (const std::exception& e) {
+    std::cerr << "\nfvpm: error (rank " << comm.rank() << "): " << e.what() << "\n";
+    comm.abort(kExitError);
+    return kExitError;
+  }
+#endif
 }
 
 int refuse_under_mpirun(const std::string& command, int ranks) {

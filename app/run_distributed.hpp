@@ -1,7 +1,6 @@
 // `fvpm run` under mpirun (docs/parallel.md): the run's particles spread over the MPI ranks by
 // the domain decomposition (solver/parallel), the same output file as the serial run, written by
-// rank 0. Only what this increment distributes is accepted: periodic cases without walls or free
-// surfaces, a new run (no resume), subdomains at least one halo width thick.
+// rank 0; `fvpm resume` of such a file on any rank count.
 #pragma once
 
 #include <string>
@@ -25,8 +24,11 @@ int launched_rank();
 // job (MPI_Abort, exit status 1).
 int run_distributed(const RunCommand& cmd, int ranks);
 
-// `fvpm resume` under mpirun: not distributed yet (exit 2, rank 0's message).
-int refuse_distributed_resume(const std::string& file, int ranks);
+// `fvpm resume RUN.h5` on `ranks` > 1 MPI ranks: every rank reads the last snapshot and restores
+// the whole state, then the restored solver is distributed (whatever the rank count of the earlier
+// parts: the layout depends only on the positions); rank 0 holds the lock and writes. Refusals
+// (resume_command's, and a rank count check_ranks rejects) exit 2 on every rank with rank 0's message.
+int resume_distributed(const ResumeCommand& cmd, int ranks);
 // Any other command under mpirun with more than one rank (export, study, bench): exit 2.
 int refuse_under_mpirun(const std::string& command, int ranks);
 

@@ -80,8 +80,9 @@ class Solver {
   // domain), the time step and health checks are global, and refresh() gathers the state to rank 0,
   // which refreshes it serially: after a refresh, rank 0's accessors show the whole run exactly as
   // a serial solver would (state in id order), the other ranks' only time, steps and last dt.
-  // Every step() and refresh() is then collective. Throws std::invalid_argument for a case with
-  // walls or a free surface (not distributed yet) or after restore().
+  // Every step() and refresh() is then collective. May follow steps or restore() (fvpm resume on
+  // any rank count); throws std::invalid_argument when already distributed or when the particles
+  // are not in id order. restore() is refused after it.
   void distribute(parallel::Communicator& comm, double halo_width);
   bool distributed() const { return dist_ != nullptr; }
   // The halo width the distributed step needs: every dependency of an owned particle's rates lies

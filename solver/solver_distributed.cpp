@@ -93,8 +93,10 @@ int Solver::owned() const { return dist_ ? dist_->owned() : size(); }
 
 void Solver::distribute(parallel::Communicator& comm, double width) {
   if (dist_) throw std::invalid_argument("Solver::distribute: already distributed");
-  if (steps_ != 0) throw std::invalid_argument("Solver::distribute: only a new run can be distributed");
-  // refresh_distributed() puts particle `id` at index id, as a new run has them.
+  // Also a run under way or restored (fvpm resume): what the distributed step needs of the past,
+  // t, dt, the correction-speed bound and the void events, stays in the solver, and the id-ordered
+  // layout depends only on the positions. refresh_distributed() puts particle `id` at index id, as
+  // every serial state (new, stepped or restored from a run file) has them.
   for (int i = 0; i < size(); ++i)
     if (ids_[i] != i) throw std::invalid_argument("Solver::distribute: the particles are not in id order");
   dist_.reset(new Distributed(comm, domain_, width, opt_));
