@@ -4,7 +4,7 @@
 // on one rank, whose local set is then every particle in id order with the run's domain: the
 // fields must equal the serial solver's exactly (Taylor-Green, the cavity's walls, the dam break's
 // free surface, gravity and lifted gate) (the MPI tests, label mpi, check 2 and 3 ranks).
-// And what cannot be distributed yet is refused (a run under way, restore()).
+// And a restored run (fvpm resume) distributed, against the uninterrupted run.
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -95,13 +95,32 @@ TEST(DistributedSolver, OneProcessWithAFreeSurfaceAndAMovingGateEqualsTheSerialS
       60, false);
 }
 
-TEST(DistributedSolver, RefusesResumeAndARunUnderWay) {
+// fvpm resume on ranks: a run stopped after 10 steps, restored into a new solver (as from its run
+// file: state, ids, time, steps, last dt, correction-speed bound, void events) and distributed
+// there, continues as the uninterrupted serial run, bit for bit. restore() after distribute() is
+// refused.
+TEST(DistributedSolver, ARestoredRunDistributesAndContinuesExactly) {
+  Simulation serial = load_simulation_from_string(kTaylorGreen, "tg.toml", {});
+  advance(*serial.solver, 20);
+  Simulation first = load_simulation_from_string(kTaylorGreen, "tg.toml", {});
+  advance(*first.solver, 10);
+  const Solver& f = *first.solver;
+  const RestartPoint p{f.state(), f.ids(), f.time(), f.steps(), f.last_dt(), f.correction_speed_bound(), f.void_events()};
+  Simulation resumed = load_simulation_from_string(kTaylorGreen, "tg.toml", {});
+  Solver& s = *resumed.solver;
+  s.restore(p);
   parallel::SerialCommunicator one;
-  Simulation tg = load_simulation_from_string(kTaylorGreen, "tg.toml", {});
-  ASSERT_TRUE(tg.solver->step(std::numeric_limits<double>::infinity()).ok);
-  EXPECT_THROW(tg.solver->distribute(one, tg.solver->halo_width()), std::invalid_argument);
-  Simulation fresh = load_simulation_from_string(kTaylorGreen, "tg.toml", {});
-  RestartPoint p{fresh.solver->state(), fresh.solver->ids(), 0.0, 0, 0.0, 0.0, {}};
-  fresh.solver->distribute(one, fresh.solver->halo_width());
-  EXPECT_THROW(fresh.solver->restore(p), std::invalid_argument);
+  s.distribute(one, s.halo_width());
+  EXPECT_THROW(s.restore(p), std::invalid_argument);
+  EXPECT_THROW(s.distribute(one, s.halo_width()), std::invalid_argument);
+  advance(s, 10);
+  const Solver& a = *serial.solver;
+  EXPECT_EQ(s.steps(), a.steps());
+  EXPECT_EQ(s.time(), a.time());
+  EXPECT_EQ(s.correction_speed_bound(), a.correction_speed_bound());
+  EXPECT_TRUE(s.state().x == a.state().x);
+  EXPECT_TRUE(s.state().mass == a.state().mass);
+  EXPECT_TRUE(s.state().momentum == a.state().momentum);
+  EXPECT_TRUE(s.state().volume == a.state().volume);
+  EXPECT_TRUE(s.correction() == a.correction());
 }
