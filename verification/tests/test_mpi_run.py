@@ -14,12 +14,14 @@ import sys
 import tempfile
 from pathlib import Path
 
+import h5py
+
 HERE = Path(__file__).resolve().parent
 SOURCE = Path(os.environ.get("FVPM_SOURCE_DIR", HERE.parents[1]))
 BINARY = os.environ["FVPM_BINARY"]
 COMPARE = HERE.parent / "compare_runs.py"
-TG = ["--set", "discretisation.nx=50", "--set", "correction.type=oger", "--set", "time.end=0.05",
-      "--set", "time.output_interval=0.025"]
+TG_BASE = ["--set", "discretisation.nx=50", "--set", "correction.type=oger", "--set", "time.output_interval=0.025"]
+TG = [*TG_BASE, "--set", "time.end=0.05"]
 
 
 def run(cmd, cwd):
@@ -38,6 +40,26 @@ def serial_against_mpi(label, args, mpi, np_, tmp):
     rc, out = run(["/usr/bin/python3", str(COMPARE), a, b, "--tol", "1e-12"], tmp)
     print(out)
     return [f"{label}: {np_} ranks differ from the serial run"] if rc != 0 else []
+
+
+def resumed_against(label, args, ends, first, second, reference, tmp, compare=()):
+    """`fvpm run ARGS` to ends[0] by the command prefix `first` (serial or mpirun), then `fvpm resume
+    --set time.end=ends[1]` by `second`; the failures (exit statuses, or the file not equal to the
+    uninterrupted run's `reference` within 1e-12 by verification/compare_runs.py)."""
+    name = f"{label.replace(' ', '_')}_resumed.h5"
+    r1, out1 = run([*first, "run", *args, "--set", f"time.end={ends[0]}", "--out", name, "--quiet"], tmp)
+    r2, out2 = run([*second, "resume", name, "--set", f"time.end={ends[1]}"], tmp)
+    if r1 != 0 or r2 != 0 or "fvpm: resuming" not in out2:
+        return [f"{label}: run exit {r1}, resume exit {r2}\n{out1}\n{out2}"]
+    rc, out = run(["/usr/bin/python3", str(COMPARE), reference, name, "--tol", "1e-12", *compare], tmp)
+    print(f"{label}:\n{out}")
+    with h5py.File(Path(tmp) / name, "r") as f:
+        ranks, resumes = f.attrs.get("ranks"), f.attrs.get("resumes")
+    expect = 1 if second == [BINARY] else int(second[second.index("-np") + 1])
+    failures = [f"{label}: the resumed file differs from the uninterrupted run"] if rc != 0 else []
+    if ranks != expect or resumes != 1:
+        failures.append(f"{label}: root attributes ranks = {ranks}, resumes = {resumes}; expected {expect} and 1")
+    return failures
 
 
 def main():
@@ -61,9 +83,23 @@ def main():
 
         # A free surface, gravity and the lifted gate (moving, then removed at 0.14 s): the Lobovsky
         # dam break at H/dx = 15 to 0.2 s (~150 steps), every dataset and series equal by id.
-        dam = [str(SOURCE / "cases" / "dam_break.toml"), "--set", "discretisation.nx=15", "--set", "time.end=0.2",
-               "--set", "time.output_interval=0.1", "--quiet"]
+        dam_base = [str(SOURCE / "cases" / "dam_break.toml"), "--set", "discretisation.nx=15", "--set",
+                    "time.output_interval=0.1"]
+        dam = [*dam_base, "--set", "time.end=0.2", "--quiet"]
         failures += serial_against_mpi("dam break", dam, mpi, np_, tmp)
+
+        # fvpm resume on ranks: a run stopped at the first output and resumed to the end equals the
+        # uninterrupted serial run bit for bit, on the same rank count (2 -> 2) and on another
+        # (1 -> 3): the restored state is distributed afresh, the layout depends only on it.
+        if np_ == "2":
+            failures += resumed_against("Taylor-Green 2 -> 2", [case, *TG_BASE], (0.025, 0.05), mpi, mpi, "serial.h5",
+                                        tmp, ["--period", "1", "--momentum"])
+            failures += resumed_against("dam break 2 -> 2", dam_base, (0.1, 0.2), mpi, mpi, "dam_break_serial.h5", tmp)
+        else:
+            failures += resumed_against("Taylor-Green 1 -> 3", [case, *TG_BASE], (0.025, 0.05), [BINARY], mpi,
+                                        "serial.h5", tmp, ["--period", "1", "--momentum"])
+            failures += resumed_against("dam break 1 -> 3", dam_base, (0.1, 0.2), [BINARY], mpi, "dam_break_serial.h5",
+                                        tmp)
 
         if np_ != "2":  # on 3 ranks (2 ranks check the refusals below): each test stays short
             # Walls: the lid-driven cavity 40^2 oger to t = 0.05 (~45 steps; walls kept whole on
@@ -106,6 +142,14 @@ def main():
                                 f"'{expect}' and no {name}\n{out}")
             else:
                 print(f"refused ({what}): " + next(l for l in out.splitlines() if "fvpm: error:" in l))
+        if np_ == "2":  # a resume under mpirun refused as serially: exit 2, one message, the file untouched
+            before = (Path(tmp) / "serial.h5").stat().st_mtime_ns
+            rc, out = run([*mpi, "resume", "serial.h5", "--set", "time.end=0.1", "--set", "discretisation.nx=20"], tmp)
+            if (rc != 2 or out.count("fvpm: error:") != 1 or "resume can only change time.end" not in out
+                    or (Path(tmp) / "serial.h5").stat().st_mtime_ns != before):
+                failures.append(f"refused resume under mpirun: exit {rc}, expected 2 with one message\n{out}")
+            else:
+                print("refused (resume): " + next(l for l in out.splitlines() if "fvpm: error:" in l))
     for f in failures:
         print("FAIL: " + f)
     return 1 if failures else 0
