@@ -1,7 +1,12 @@
 // Refusal of a rank count the particles cannot carry, before anything runs: every subdomain must
-// hold a particle and be at least one halo width thick in each direction (so that its ghosts come
-// from its neighbouring subdomains and from at most one periodic image), and no periodic length may
-// be shorter than the halo width. The CLI (a later increment) turns a refusal into exit 2.
+// hold a particle (a rank with nothing to own; a count above the particle count, or ties of a
+// lattice's columns), and no periodic length may be shorter than the halo width (the halo takes
+// the images k in {-1, 0, 1} only: with w <= L an image two periods away is never within w).
+// A subdomain thinner than the halo width is accepted: the halo is not a one-hop exchange with the
+// adjacent subdomains; Decomposition::ranks_near finds every subdomain within w of a particle
+// (the tree, exactly), and Communicator::exchange sends to any rank, so such a subdomain simply
+// receives ghosts from beyond its neighbours (more ghosts and messages, the same results; the
+// send lists are tested against the brute-force ghost set with subdomains thinner than w).
 #pragma once
 
 #include <string>
@@ -19,9 +24,8 @@ struct RankCheck {
   std::string reason;  // empty when ok; else what fails, and `largest`
 };
 
-// x: every particle (each rank holds the case's whole initial state before the first partition).
-// A subdomain's thickness is measured inside the periodic box in periodic directions and inside
-// the particles' bounding box in the others.
+// x: every particle (each rank holds the case's whole initial state, or the restored one, before
+// the first partition).
 RankCheck check_ranks(const Points& x, const Domain& domain, double halo_width, int ranks);
 
 }  // namespace fvpm::parallel

@@ -4,8 +4,11 @@ oger to t* = 0.05 with outputs at 0.025, serially and on NP ranks; every snapsho
 of the two files equal within 1e-12 after matching by id, mass and momentum conserved to 1e-14
 (verification/compare_runs.py). On 3 ranks also the lid-driven cavity 40^2 oger to t = 0.05. On 3 ranks, a breakdown: exit 3 on every rank with the serial message and outputs, and
 `fvpm export` refused (exit 2). On both, the Lobovsky dam break at H/dx = 15 to 0.2 s (free
-surface, gravity, the lifted gate). On 2 ranks, the refusal (exit 2, rank 0's message, no file) of
-subdomains thinner than the halo (with the largest rank count that fits).
+surface, gravity, the lifted gate). Subdomains thinner than the halo: Taylor-Green 20^2 on 2 ranks,
+the dam break at H/dx = 10 (instantaneous release, 0.1 s) on 3. fvpm resume on ranks (2 -> 2 on 2,
+1 -> 3 on 3) of Taylor-Green and the dam break at 15, against the uninterrupted serial run. On 2
+ranks, the refusals (exit 2, rank 0's message, nothing written) of a halo wider than the period and
+of a resume with another key than time.end.
 Usage: test_mpi_run.py NP MPIEXEC [MPIEXEC_PREFLAGS...]; FVPM_BINARY and FVPM_SOURCE_DIR from the
 environment."""
 import os
@@ -127,12 +130,24 @@ def main():
             if rc != 2 or out.count("fvpm: error:") != 1 or "not distributed" not in out or (Path(tmp) / "serial.xdmf").exists():
                 failures.append(f"fvpm export under mpirun: exit {rc}, expected 2 with one message\n{out}")
 
+        # Subdomains thinner than the halo (10.4 dx) are not refused: the halo reaches every
+        # subdomain within its width, not only the adjacent ones. On 3 ranks the Lobovsky dam break
+        # at H/dx = 10 with instantaneous release to 0.1 s (400 steps): the 20 x 10 dx column cut
+        # 1 : 2 into slabs of 6.7 dx, thinner than its halo of 7.8 dx. On 2 ranks Taylor-Green 20^2
+        # to 0.05: slabs of 10 dx, the halo (0.52) wider than half the period.
+        if np_ == "2":
+            thin = [case, "--set", "discretisation.nx=20", "--set", "time.end=0.05", "--quiet"]
+            failures += serial_against_mpi("thin Taylor-Green", thin, mpi, np_, tmp)
+        else:
+            thin = [str(SOURCE / "cases" / "dam_break.toml"), "--set", "discretisation.nx=10", "--set", "gate.type=none",
+                    "--set", "time.end=0.1", "--set", "time.output_interval=0.05", "--quiet"]
+            failures += serial_against_mpi("thin dam break", thin, mpi, np_, tmp)
+
         # Refusals (on 2 ranks only: the same code on any count): exit 2 with rank 0's message
-        # (once), nothing written. The halo is 10.4 dx: subdomains of 10 dx (20^2 on 2 ranks) are
-        # too thin, and only 1 rank fits.
+        # (once), nothing written. The halo is 10.4 dx: at 10^2 it is wider than the period.
         refusals = [] if np_ != "2" else [
-            ("thin subdomains", [*mpi, "run", case, "--set", "discretisation.nx=20", "--out", "thin.h5",
-                                 "--quiet"], "thinner than the halo width 0.52; 1 ranks fit"),
+            ("a halo wider than the period", [*mpi, "run", case, "--set", "discretisation.nx=10", "--out", "wide.h5",
+                                              "--quiet"], "the halo width 1.04 exceeds the periodic length 1 in x"),
         ]
         for what, cmd, expect in refusals:
             rc, out = run(cmd, tmp)

@@ -142,23 +142,18 @@ TEST(LoadBalance, ImbalanceAndRule) {
   EXPECT_THROW(load_balance({}), std::invalid_argument);
 }
 
-// 50^2 on the periodic unit square with a halo of 0.1: 2 or 3 ranks are fine; 200 ranks would be
-// subdomains of ~0.07 < 0.1: refused, with a largest count that does pass.
-TEST(RankLimits, RefusesSubdomainsThinnerThanTheHalo) {
+// 50^2 on the periodic unit square with a halo of 0.1: subdomains thinner than the halo are
+// accepted (200 ranks: ~0.07 x 0.07; the halo reaches beyond the adjacent subdomains, which
+// HaloSendLists.ThinSubdomainsReachBeyondTheirNeighbours checks), and so is a walled box whose
+// column is split into slabs thinner than the halo (the 3-rank dam break at H/dx = 10).
+TEST(RankLimits, AcceptsSubdomainsThinnerThanTheHalo) {
   const Points x = lattice(50, 0.3);
-  const Domain d = unit_square(true, true);
-  EXPECT_TRUE(check_ranks(x, d, 0.1, 1).ok);
-  EXPECT_TRUE(check_ranks(x, d, 0.1, 2).ok);
-  EXPECT_TRUE(check_ranks(x, d, 0.1, 3).ok);
-  const RankCheck c = check_ranks(x, d, 0.1, 200);
-  EXPECT_FALSE(c.ok);
-  EXPECT_GE(c.largest, 2);
-  EXPECT_LE(c.largest, 100);  // every subdomain at least 0.1 x 0.1 of the unit square
-  EXPECT_TRUE(check_ranks(x, d, 0.1, c.largest).ok) << c.reason;
-  EXPECT_NE(c.reason.find("thinner than the halo width 0.1"), std::string::npos) << c.reason;
-  EXPECT_NE(c.reason.find("; " + std::to_string(c.largest) + " ranks fit"), std::string::npos) << c.reason;
-  EXPECT_EQ(c.largest, 64);  // 8 x 8 subdomains of 0.125 (the first regular count below 100 - 16)
-  EXPECT_NE(c.reason.find("200 ranks for 2500 particles"), std::string::npos) << c.reason;
+  for (int R : {1, 2, 3, 200}) {
+    const RankCheck c = check_ranks(x, unit_square(true, true), 0.1, R);
+    EXPECT_TRUE(c.ok) << c.reason;
+    EXPECT_EQ(c.largest, R);
+  }
+  EXPECT_TRUE(check_ranks(x, unit_square(false, false), 0.5, 3).ok);
 }
 
 TEST(RankLimits, RefusesMoreRanksThanParticles) {
@@ -168,6 +163,8 @@ TEST(RankLimits, RefusesMoreRanksThanParticles) {
   const RankCheck c = check_ranks(x, d, 0.01, 6);
   EXPECT_FALSE(c.ok);
   EXPECT_NE(c.reason.find("holds no particle"), std::string::npos) << c.reason;
+  EXPECT_NE(c.reason.find("6 ranks for 4 particles: subdomain"), std::string::npos) << c.reason;
+  EXPECT_NE(c.reason.find("; 4 ranks fit"), std::string::npos) << c.reason;
   EXPECT_EQ(c.largest, 4);
   EXPECT_TRUE(check_ranks(x, d, 0.01, 4).ok);
 }

@@ -56,6 +56,31 @@ TEST(HaloSendLists, MatchBruteForce) {
       }
 }
 
+// Subdomains thinner than the halo (12 ranks on the unit square, ~0.25 x 0.33, w = 0.4; the
+// walled box's edge subdomains reach to infinity): the send lists still give exactly the
+// brute-force ghosts, among them ghosts from subdomains that do not touch the receiver's (two or
+// more hops away), so check_ranks need not refuse thin subdomains.
+TEST(HaloSendLists, ThinSubdomainsReachBeyondTheirNeighbours) {
+  const Points x = lattice(50, 0.3);
+  SerialCommunicator comm;
+  for (const Domain& d : {unit_square(true, true), unit_square(false, false)}) {
+    const double w = 0.4;
+    const Decomposition dec = bisect(x, {}, d, 12, comm);
+    const auto expected = fvpm::test::brute_force_ghosts(dec, x, d, w);
+    EXPECT_EQ(ghosts_from_send_lists(dec, x, d, w), expected) << "periodic=" << d.periodic[0];
+    int far = 0;  // ghosts whose owner's subdomain does not touch the receiver's (unshifted images)
+    for (const auto& [rank, id, kx, ky] : expected)
+      if (kx == 0 && ky == 0) {
+        const Box& a = dec.box(rank);
+        const Box& b = dec.box(dec.owner(x.col(static_cast<int>(id))));
+        bool apart = false;
+        for (int c = 0; c < 2; ++c) apart = apart || a.lo[c] > b.hi[c] || b.lo[c] > a.hi[c];
+        far += apart ? 1 : 0;
+      }
+    EXPECT_GT(far, 0) << "periodic=" << d.periodic[0];
+  }
+}
+
 // One rank, periodic unit square, w = 0.05: a corner particle has exactly its three images as
 // ghosts, shifted by whole periods; an edge particle one; a central particle none.
 TEST(HaloSendLists, PeriodicShiftsOfCornerEdgeAndCentre) {
