@@ -19,29 +19,41 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
     }
   if (!any || !in.free_surface_case) return;
 
-  // Occupancy grid of the union of supports over the particles' bounding box plus a margin.
+  // Occupancy grid of the union of supports over the particles' bounding box plus a margin. A
+  // distributed run's local set paints the window of the serial run's grid that covers it: the
+  // cells are placed from the lower corner of all particles (in.grid_corner), so each cell is the
+  // serial run's, at the integer offset (ox, oy), and its coverage the serial one wherever the
+  // local set holds every particle within R of it.
   const Geometry& g = in.geometry;
   const double R = 2.0 * in.h;  // top-hat support radius
   const double c = 0.25 * in.dx;
-  Vec2 lo = in.x.rowwise().minCoeff(), hi = in.x.rowwise().maxCoeff();
+  Vec2 lo = in.grid_corner ? *in.grid_corner : Vec2(in.x.rowwise().minCoeff()), hi = in.x.rowwise().maxCoeff();
   lo.array() -= R + 3 * c;
   hi.array() += R + 3 * c;
-  const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / c)), ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / c));
+  int ox = 0, oy = 0;  // the window's first cell in the grid from lo
+  if (in.grid_corner) {
+    const Vec2 own = in.x.rowwise().minCoeff().array() - (R + 3 * c);
+    ox = std::max(0, static_cast<int>(std::floor((own.x() - lo.x()) / c)));
+    oy = std::max(0, static_cast<int>(std::floor((own.y() - lo.y()) / c)));
+  }
+  const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / c)) - ox,
+            ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / c)) - oy;
   std::vector<int> cell(static_cast<std::size_t>(nx) * ny, 0);  // 0 uncovered, 1 covered, 2 outside (filled)
   const int rc = static_cast<int>(std::ceil(R / c));
   // Painted in parallel by strips of rows: each thread paints only its own rows, of every disc that
-  // reaches them, so no cell is written by two threads.
+  // reaches them, so no cell is written by two threads. (x, y): the cell in the grid from lo.
 #pragma omp parallel
   {
     const int T = omp_get_num_threads(), t = omp_get_thread_num();
-    const int y0 = static_cast<int>(static_cast<long>(ny) * t / T), y1 = static_cast<int>(static_cast<long>(ny) * (t + 1) / T);
+    const int y0 = oy + static_cast<int>(static_cast<long>(ny) * t / T),
+              y1 = oy + static_cast<int>(static_cast<long>(ny) * (t + 1) / T);
     for (int i = 0; i < N; ++i) {
       const double px = (in.x(0, i) - lo.x()) / c - 0.5, py = (in.x(1, i) - lo.y()) / c - 0.5;
       const int cx = static_cast<int>(std::lround(px)), cy = static_cast<int>(std::lround(py));
       for (int y = std::max(y0, cy - rc); y <= std::min(y1 - 1, cy + rc); ++y)
-        for (int x = std::max(0, cx - rc); x <= std::min(nx - 1, cx + rc); ++x) {
+        for (int x = std::max(ox, cx - rc); x <= std::min(ox + nx - 1, cx + rc); ++x) {
           const double ddx = (x - px) * c, ddy = (y - py) * c;
-          if (ddx * ddx + ddy * ddy < R * R) cell[static_cast<std::size_t>(y) * nx + x] = 1;
+          if (ddx * ddx + ddy * ddy < R * R) cell[static_cast<std::size_t>(y - oy) * nx + (x - ox)] = 1;
         }
     }
   }
@@ -105,7 +117,8 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
     const Vec2 n = b.normalized();
     for (double s = R + 0.5 * c; s <= R + 4.0 * c; s += 0.5 * c) {
       const Vec2 q = Vec2(in.x.col(i)) + s * n;
-      const int x = static_cast<int>(std::floor((q.x() - lo.x()) / c)), y = static_cast<int>(std::floor((q.y() - lo.y()) / c));
+      const int x = static_cast<int>(std::floor((q.x() - lo.x()) / c)) - ox,
+                y = static_cast<int>(std::floor((q.y() - lo.y()) / c)) - oy;
       if (x < 0 || x >= nx || y < 0 || y >= ny) break;
       const std::size_t k = static_cast<std::size_t>(y) * nx + x;
       if (cell[k] == 1) continue;  // still covered (grid resolution): look further out

@@ -39,6 +39,9 @@ struct CorrectionContext {
   double h;                   // FVPM smoothing length (top-hat radius R = 2h)
   double U;                   // reference velocity
   bool free_surface_case;     // false: every free-surface vector is the rim of a numerical void
+  // Distributed runs: the lower corner of all particles (over every rank), where the serial run's
+  // free-surface occupancy grid starts (methods/free_surface_rules.cpp); nullptr: of x.
+  const Vec2* grid_corner = nullptr;
 };
 
 class TransportCorrection {

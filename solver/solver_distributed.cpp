@@ -38,6 +38,7 @@ struct Solver::Distributed {
       : comm(&c), dd(c, domain, width), local(domain), flux(options) {}
   int owned() const { return own.size(); }
   void layout();
+  Vec2 corner() const;
 
   parallel::Communicator* comm;
   parallel::DomainDecomposition dd;
@@ -81,6 +82,18 @@ void Solver::Distributed::layout() {
     if (source[k] >= 0) own_slot[source[k]] = k;
   }
   loc.resize(N);
+}
+
+// Collective: the lower corner of all particles at the stage (the minimum over the ranks' owned
+// positions in the local set, exact),
+// where the serial run's free-surface occupancy grid starts; the local set paints its window of
+// that grid (CorrectionContext::grid_corner), so that its cells are the serial ones.
+Vec2 Solver::Distributed::corner() const {
+  double lo[kDim] = {kInf, kInf};
+  for (int i = 0; i < owned(); ++i)
+    for (int c = 0; c < kDim; ++c) lo[c] = std::min(lo[c], loc.x(c, own_slot[i]));
+  comm->min(lo);
+  return Vec2(lo[0], lo[1]);
 }
 
 Solver::~Solver() = default;
@@ -258,7 +271,10 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
     if (std::isfinite(deepest)) diag_.deepest_crossing = Vec2(sums[kDeepX], sums[kDeepY]);
   }
 
-  const CorrectionContext ctx{s.x, d.prim.u, s.volume, *d.geom, d.local, d.surface, t, dt, dx_, h_, U_, free_surface_};
+  const Vec2 corner = free_surface_ ? d.corner() : Vec2::Zero();
+  const CorrectionContext ctx{s.x,  d.prim.u, s.volume, *d.geom, d.local,       d.surface,
+                              t,    dt,       dx_,      h_,      U_,            free_surface_,
+                              free_surface_ ? &corner : nullptr};
   correction_->compute(ctx, d.delta);
   d.xdot = d.prim.u + d.delta;
   cut_wallward(*d.geom, d.local, opt_.wall_standoff * dx_, d.xdot,
