@@ -272,8 +272,7 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
   }
 
   const Vec2 corner = free_surface_ ? d.corner() : Vec2::Zero();
-  const CorrectionContext ctx{s.x,  d.prim.u, s.volume, *d.geom, d.local,       d.surface,
-                              t,    dt,       dx_,      h_,      U_,            free_surface_,
+  const CorrectionContext ctx{s.x, d.prim.u, s.volume, *d.geom, d.local, d.surface, t, dt, dx_, h_, U_, free_surface_,
                               free_surface_ ? &corner : nullptr};
   correction_->compute(ctx, d.delta);
   d.xdot = d.prim.u + d.delta;

@@ -166,6 +166,11 @@ if(FVPM_MPI)
     set_tests_properties(mpi_run_np${np} PROPERTIES LABELS mpi TIMEOUT 120 PROCESSORS 2
       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;${FVPM_TEST_ENVIRONMENT}")
   endforeach()
+  # The dam break on 3 ranks through the wall impact, against the serial run (labels mpi, long: ~40 s).
+  add_test(NAME mpi_dam_break_impact_np3
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_mpi_impact.py ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS})
+  set_tests_properties(mpi_dam_break_impact_np3 PROPERTIES LABELS "mpi;long" TIMEOUT 600 PROCESSORS 2
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;${FVPM_TEST_ENVIRONMENT}")
   # `fvpm study --ranks 2` against the serial study, and its refusals (~3 s).
   add_test(NAME study_ranks_np2 COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_study_ranks.py)
   set_tests_properties(study_ranks_np2 PROPERTIES LABELS mpi TIMEOUT 120 PROCESSORS 2
