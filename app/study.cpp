@@ -143,8 +143,8 @@ struct RunPlan {
   std::vector<ProcessOutcome> outcomes;      // per run; filled for kept runs here, for the others after
 };
 
-// launcher: the argv prefix of a run on several MPI ranks (empty for one). A killed run is resumed
-// serially: `fvpm resume` is not distributed yet, and the distributed trajectory is the serial one.
+// launcher: the argv prefix of a run on several MPI ranks (empty for one); a killed run is resumed
+// on them too (`fvpm resume` under mpirun continues a run of any rank count bit for bit).
 RunPlan plan_runs(const StudyCommand& cmd, const StudySpec& spec, const std::vector<StudyRun>& runs,
                   const std::string& dir, const std::string& exe, const std::vector<std::string>& launcher) {
   RunPlan plan;
@@ -163,7 +163,8 @@ RunPlan plan_runs(const StudyCommand& cmd, const StudySpec& spec, const std::vec
     j.log = dir + "/runs/" + r.name + ".log";
     if (reuse == Reuse::resume) {
       std::fprintf(stderr, "resuming %s (killed before its end)\n", h5.c_str());
-      j.argv = {exe, "resume", h5, "--quiet"};
+      j.argv = launcher;
+      j.argv.insert(j.argv.end(), {exe, "resume", h5, "--quiet"});
       j.append_log = true;
       plan.resumed.push_back(k);
     } else {
