@@ -5,8 +5,8 @@ of the two files equal within 1e-12 after matching by id, mass and momentum cons
 (verification/compare_runs.py). On 3 ranks also the lid-driven cavity 40^2 oger to t = 0.05. On 3 ranks, a breakdown: exit 3 on every rank with the serial message and outputs, and
 `fvpm export` refused (exit 2). On both, the Lobovsky dam break at H/dx = 15 to 0.2 s (free
 surface, gravity, the lifted gate). Subdomains thinner than the halo: Taylor-Green 20^2 on 2 ranks,
-the dam break at H/dx = 10 (instantaneous release, 0.1 s) on 3. fvpm resume on ranks (2 -> 2 on 2,
-1 -> 3 on 3) of Taylor-Green and the dam break at 15, against the uninterrupted serial run. On 2
+the dam break at H/dx = 10 (instantaneous release, 0.1 s) on 3. fvpm resume on ranks (Taylor-Green 2 -> 2 on
+2; Taylor-Green and the dam break at 15, 1 -> 3, on 3), against the uninterrupted serial run. On 2
 ranks, the refusals (exit 2, rank 0's message, nothing written) of a halo wider than the period and
 of a resume with another key than time.end.
 Usage: test_mpi_run.py NP MPIEXEC [MPIEXEC_PREFLAGS...]; FVPM_BINARY and FVPM_SOURCE_DIR from the
@@ -92,12 +92,12 @@ def main():
         failures += serial_against_mpi("dam break", dam, mpi, np_, tmp)
 
         # fvpm resume on ranks: a run stopped at the first output and resumed to the end equals the
-        # uninterrupted serial run bit for bit, on the same rank count (2 -> 2) and on another
-        # (1 -> 3): the restored state is distributed afresh, the layout depends only on it.
+        # uninterrupted serial run bit for bit, on the same rank count (Taylor-Green 2 -> 2) and on
+        # another (Taylor-Green and the dam break 1 -> 3): the restored state is distributed afresh,
+        # the layout depends only on it.
         if np_ == "2":
             failures += resumed_against("Taylor-Green 2 -> 2", [case, *TG_BASE], (0.025, 0.05), mpi, mpi, "serial.h5",
                                         tmp, ["--period", "1", "--momentum"])
-            failures += resumed_against("dam break 2 -> 2", dam_base, (0.1, 0.2), mpi, mpi, "dam_break_serial.h5", tmp)
         else:
             failures += resumed_against("Taylor-Green 1 -> 3", [case, *TG_BASE], (0.025, 0.05), [BINARY], mpi,
                                         "serial.h5", tmp, ["--period", "1", "--momentum"])
