@@ -54,6 +54,9 @@ void report_distribution(const Solver& s, parallel::Communicator& comm, bool qui
   comm.max(std::span<double>(&busiest, 1));
   if (quiet || comm.rank() != 0) return;
   const int R = comm.size();
+  if (s.surface_fallbacks() > 0)
+    std::printf("fvpm: %ld stages classified the free surface with every particle's position (a void at a halo's edge)\n",
+                s.surface_fallbacks());
   std::printf("fvpm: %d MPI ranks: %.0f owned + %.0f ghosts per rank on average (ghost fraction %.2f), %ld halo rebuilds; "
               "kernels %.3g s on the busiest rank, %.3g s on average, halo exchanges %.3g s and rebuilds %.3g s "
               "on average, of %.3g s\n",

@@ -1,12 +1,52 @@
 #include "methods/free_surface_rules.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
 #include <omp.h>
 
 namespace fvpm {
+
+namespace {
+
+double distance_to_box(const Vec2& p, const Vec2& lo, const Vec2& hi) {
+  const double dx = std::max({lo.x() - p.x(), 0.0, p.x() - hi.x()}), dy = std::max({lo.y() - p.y(), 0.0, p.y() - hi.y()});
+  return std::hypot(dx, dy);
+}
+
+// Whether the serial answer for the uncovered cell (x, y) of a window is the window's: its
+// component among the cells whose coverage is certain (certain(x, y): every particle within R of
+// the cell is in the local set) is larger than `max_cells` (then serially and locally larger than
+// void_max_area: not a void either way), or reaches the serial grid's border (outside either way),
+// or is closed, touching no uncertain uncovered cell (then it is the serial component itself).
+// Cells are window indices; a certain cell beyond the window is uncovered (the local set has no
+// particle within R of it, and it holds every one there is). in_serial(x, y): inside the serial
+// grid. Breadth first (seen is the queue): a large component is known to be large before a path of
+// it reaches the uncertain cells. Visits at most max_cells + 1 cells.
+template <class Certain, class InSerial>
+bool decided_locally(const std::vector<int>& cell, int nx, int ny, int x0, int y0, Certain certain, InSerial in_serial,
+                     double max_cells) {
+  if (!certain(x0, y0)) return false;
+  std::vector<std::array<int, 2>> seen{{x0, y0}};
+  for (std::size_t head = 0; head < seen.size(); ++head) {
+    const int x = seen[head][0], y = seen[head][1];
+    const std::array<int, 2> nb[4] = {{x - 1, y}, {x + 1, y}, {x, y - 1}, {x, y + 1}};
+    for (const auto& q : nb) {
+      if (!in_serial(q[0], q[1])) return true;  // the serial border: outside
+      const bool inside = q[0] >= 0 && q[0] < nx && q[1] >= 0 && q[1] < ny;
+      if (inside && cell[static_cast<std::size_t>(q[1]) * nx + q[0]] == 1) continue;
+      if (std::find(seen.begin(), seen.end(), q) != seen.end()) continue;
+      if (!certain(q[0], q[1])) return false;
+      seen.push_back(q);
+      if (static_cast<double>(seen.size()) > max_cells) return true;
+    }
+  }
+  return true;
+}
+
+}  // namespace
 
 void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::vector<SurfaceKind>& kind) {
   const int N = static_cast<int>(in.x.cols());
@@ -21,17 +61,21 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
 
   // Occupancy grid of the union of supports over the particles' bounding box plus a margin. A
   // distributed run's local set paints the window of the serial run's grid that covers it: the
-  // cells are placed from the lower corner of all particles (in.grid_corner), so each cell is the
-  // serial run's, at the integer offset (ox, oy), and its coverage the serial one wherever the
-  // local set holds every particle within R of it.
+  // cells are placed from the lower corner of all particles (SurfaceGrid::corner), so each cell is
+  // the serial run's, at the integer offset (ox, oy), and its coverage the serial one wherever the
+  // local set holds every particle within R of it. With SurfaceGrid::all, the whole serial grid.
   const Geometry& g = in.geometry;
+  SurfaceGrid* const sg = in.surface_grid;
+  const bool window = sg != nullptr && sg->all == nullptr;
+  const Points& painted = sg != nullptr && sg->all != nullptr ? *sg->all : in.x;
+  const int M = static_cast<int>(painted.cols());
   const double R = 2.0 * in.h;  // top-hat support radius
   const double c = 0.25 * in.dx;
-  Vec2 lo = in.grid_corner ? *in.grid_corner : Vec2(in.x.rowwise().minCoeff()), hi = in.x.rowwise().maxCoeff();
+  Vec2 lo = window ? sg->corner : Vec2(painted.rowwise().minCoeff()), hi = painted.rowwise().maxCoeff();
   lo.array() -= R + 3 * c;
   hi.array() += R + 3 * c;
   int ox = 0, oy = 0;  // the window's first cell in the grid from lo
-  if (in.grid_corner) {
+  if (window) {
     const Vec2 own = in.x.rowwise().minCoeff().array() - (R + 3 * c);
     ox = std::max(0, static_cast<int>(std::floor((own.x() - lo.x()) / c)));
     oy = std::max(0, static_cast<int>(std::floor((own.y() - lo.y()) / c)));
@@ -47,8 +91,8 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
     const int T = omp_get_num_threads(), t = omp_get_thread_num();
     const int y0 = oy + static_cast<int>(static_cast<long>(ny) * t / T),
               y1 = oy + static_cast<int>(static_cast<long>(ny) * (t + 1) / T);
-    for (int i = 0; i < N; ++i) {
-      const double px = (in.x(0, i) - lo.x()) / c - 0.5, py = (in.x(1, i) - lo.y()) / c - 0.5;
+    for (int i = 0; i < M; ++i) {
+      const double px = (painted(0, i) - lo.x()) / c - 0.5, py = (painted(1, i) - lo.y()) / c - 0.5;
       const int cx = static_cast<int>(std::lround(px)), cy = static_cast<int>(std::lround(py));
       for (int y = std::max(y0, cy - rc); y <= std::min(y1 - 1, cy + rc); ++y)
         for (int x = std::max(ox, cx - rc); x <= std::min(ox + nx - 1, cx + rc); ++x) {
@@ -110,18 +154,36 @@ void classify_surface(const CorrectionContext& in, const SurfaceParams& p, std::
   }
   // Each surface particle looks along its outward normal, just beyond its support.
   const double amax = p.void_max_area * in.dx * in.dx;
+  if (sg) sg->undecided = 0;
+  // The serial grid's extent, in the window's cell indices.
+  int sx = nx + ox, sy = ny + oy;
+  if (window) {
+    sx = static_cast<int>(std::ceil((sg->upper.x() + R + 3 * c - lo.x()) / c));
+    sy = static_cast<int>(std::ceil((sg->upper.y() + R + 3 * c - lo.y()) / c));
+  }
+  auto in_serial = [&](int x, int y) { return x + ox >= 0 && x + ox < sx && y + oy >= 0 && y + oy < sy; };
   for (int i = 0; i < N; ++i) {
     if (!in.surface[i]) continue;
     const Vec2 b = g.free_surface_vector(i);
     if (b.norm() == 0.0) continue;
     const Vec2 n = b.normalized();
+    const bool relevant = window && distance_to_box(in.x.col(i), sg->box_lo, sg->box_hi) < sg->relevant;
     for (double s = R + 0.5 * c; s <= R + 4.0 * c; s += 0.5 * c) {
       const Vec2 q = Vec2(in.x.col(i)) + s * n;
       const int x = static_cast<int>(std::floor((q.x() - lo.x()) / c)) - ox,
                 y = static_cast<int>(std::floor((q.y() - lo.y()) / c)) - oy;
-      if (x < 0 || x >= nx || y < 0 || y >= ny) break;
+      auto certain = [&](int cx, int cy) {
+        const Vec2 centre = lo + c * Vec2(cx + ox + 0.5, cy + oy + 0.5);
+        return distance_to_box(centre, sg->box_lo, sg->box_hi) + R < sg->complete;
+      };
+      if (x < 0 || x >= nx || y < 0 || y >= ny) {  // (serially: the border, or beyond the window)
+        if (relevant && in_serial(x, y) && !decided_locally(cell, nx, ny, x, y, certain, in_serial, amax / (c * c)))
+          ++sg->undecided;
+        break;
+      }
       const std::size_t k = static_cast<std::size_t>(y) * nx + x;
       if (cell[k] == 1) continue;  // still covered (grid resolution): look further out
+      if (relevant && !decided_locally(cell, nx, ny, x, y, certain, in_serial, amax / (c * c))) ++sg->undecided;
       if (cell[k] == 0 && label[k] >= 0 && area[label[k]] <= amax) kind[i] = SurfaceKind::void_rim;
       break;
     }

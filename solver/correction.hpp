@@ -26,6 +26,8 @@
 namespace fvpm {
 
 // Everything a correction sees at one evaluation: the stage and the case's fixed scales.
+struct SurfaceGrid;
+
 struct CorrectionContext {
   const Points& x;            // positions (2 x N)
   const Points& u;            // fluid velocity
@@ -39,9 +41,25 @@ struct CorrectionContext {
   double h;                   // FVPM smoothing length (top-hat radius R = 2h)
   double U;                   // reference velocity
   bool free_surface_case;     // false: every free-surface vector is the rim of a numerical void
-  // Distributed runs: the lower corner of all particles (over every rank), where the serial run's
-  // free-surface occupancy grid starts (methods/free_surface_rules.cpp); nullptr: of x.
-  const Vec2* grid_corner = nullptr;
+  // Distributed runs: how the free-surface classification answers on a local set as the serial
+  // run does (SurfaceGrid below; methods/free_surface_rules.cpp); nullptr: serially, from x.
+  SurfaceGrid* surface_grid = nullptr;
+};
+
+// The free-surface classification of a distributed run's local set (docs/parallel.md, "The
+// free-surface grid"). Its occupancy grid is the serial run's, started at the lower corner of all
+// particles. A particle's classification is exact when its probe's uncovered component is decided
+// by cells whose coverage the local set knows; the relevant probes that are not are counted in
+// `undecided`, and the caller then classifies again with every particle's position in `all`.
+struct SurfaceGrid {
+  Vec2 corner = Vec2::Zero(), upper = Vec2::Zero();  // lower and upper corner of all particles (every rank's)
+  // The subdomain's box; the particles closer to it than `relevant` have classifications that
+  // matter (an owned particle's and its neighbours'); the local set holds every particle closer
+  // to it than `complete`.
+  Vec2 box_lo = Vec2::Zero(), box_hi = Vec2::Zero();
+  double relevant = 0.0, complete = 0.0;
+  const Points* all = nullptr;  // every particle's position: the whole serial grid is painted
+  int undecided = 0;            // out: relevant probes the local set could not decide
 };
 
 class TransportCorrection {

@@ -92,6 +92,9 @@ class Solver {
   // Distributed: halo rebuilds (migrations) so far, and the particles of this rank's local set
   // that it does not own (each once: periodic images of a particle are one ghost).
   long halo_rebuilds() const;
+  // Distributed free-surface runs: stages whose surface classification was redone with every
+  // particle's position (a local set could not decide a probe; docs/parallel.md).
+  long surface_fallbacks() const;
   int ghosts() const;
   int owned() const;  // particles this rank owns (size() when not distributed)
 

@@ -38,7 +38,8 @@ struct Solver::Distributed {
       : comm(&c), dd(c, domain, width), local(domain), flux(options) {}
   int owned() const { return own.size(); }
   void layout();
-  Vec2 corner() const;
+  void corners(SurfaceGrid& grid) const;
+  bool all_positions_needed(SurfaceGrid& grid);
 
   parallel::Communicator* comm;
   parallel::DomainDecomposition dd;
@@ -60,6 +61,8 @@ struct Solver::Distributed {
   std::vector<char> surface;
   FluxEvaluator flux;
   long rebuilds = 0;
+  Points all_x;              // every particle's position, when a classification needs them
+  long surface_fallbacks = 0;  // stages classified again with all_x
 };
 
 void Solver::Distributed::layout() {
@@ -84,16 +87,36 @@ void Solver::Distributed::layout() {
   loc.resize(N);
 }
 
-// Collective: the lower corner of all particles at the stage (the minimum over the ranks' owned
-// positions in the local set, exact),
-// where the serial run's free-surface occupancy grid starts; the local set paints its window of
-// that grid (CorrectionContext::grid_corner), so that its cells are the serial ones.
-Vec2 Solver::Distributed::corner() const {
-  double lo[kDim] = {kInf, kInf};
+// Collective: the lower and upper corners of all particles at the stage (the extremes over the
+// ranks' owned positions in the local set, exact), where the serial run's free-surface occupancy
+// grid starts and ends; the local set paints its window of that grid (SurfaceGrid), so that its
+// cells are the serial ones.
+void Solver::Distributed::corners(SurfaceGrid& grid) const {
+  double lo[2 * kDim] = {kInf, kInf, kInf, kInf};  // min x, min y, -max x, -max y
   for (int i = 0; i < owned(); ++i)
-    for (int c = 0; c < kDim; ++c) lo[c] = std::min(lo[c], loc.x(c, own_slot[i]));
+    for (int c = 0; c < kDim; ++c) {
+      lo[c] = std::min(lo[c], loc.x(c, own_slot[i]));
+      lo[kDim + c] = std::min(lo[kDim + c], -loc.x(c, own_slot[i]));
+    }
   comm->min(lo);
-  return Vec2(lo[0], lo[1]);
+  grid.corner = Vec2(lo[0], lo[1]);
+  grid.upper = Vec2(-lo[2], -lo[3]);
+}
+
+// Collective: whether any rank's free-surface classification left a relevant probe undecided;
+// then every rank gathers all positions into all_x (grid.all), for the exact classification.
+bool Solver::Distributed::all_positions_needed(SurfaceGrid& grid) {
+  double undecided = grid.undecided;
+  comm->sum(std::span<double>(&undecided, 1));
+  if (undecided == 0.0) return false;
+  std::vector<double> mine(static_cast<std::size_t>(owned()) * kDim);
+  for (int i = 0; i < owned(); ++i)
+    for (int c = 0; c < kDim; ++c) mine[static_cast<std::size_t>(i) * kDim + c] = loc.x(c, own_slot[i]);
+  const std::vector<double> all = comm->gather_all(mine);
+  all_x = Eigen::Map<const Points>(all.data(), kDim, static_cast<Eigen::Index>(all.size() / kDim));
+  grid.all = &all_x;
+  ++surface_fallbacks;
+  return true;
 }
 
 Solver::~Solver() = default;
@@ -101,6 +124,7 @@ void Solver::DistributedDeleter::operator()(Distributed* d) const { delete d; }
 
 double Solver::halo_width() const { return (3.0 + kHaloSkin) * 2.0 * (2.0 * h_); }
 long Solver::halo_rebuilds() const { return dist_ ? dist_->rebuilds : 0; }
+long Solver::surface_fallbacks() const { return dist_ ? dist_->surface_fallbacks : 0; }
 int Solver::ghosts() const { return dist_ ? static_cast<int>(dist_->source.size()) - dist_->owned() : 0; }
 int Solver::owned() const { return dist_ ? dist_->owned() : size(); }
 
@@ -271,10 +295,22 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
     if (std::isfinite(deepest)) diag_.deepest_crossing = Vec2(sums[kDeepX], sums[kDeepY]);
   }
 
-  const Vec2 corner = free_surface_ ? d.corner() : Vec2::Zero();
+  // Free surfaces: the serial grid's cells, and the particles whose classification matters (within
+  // 2R of an owned one, which is within s/2 of the box) and the reach of the local set (W - s/2).
+  SurfaceGrid grid;
+  if (free_surface_) {
+    const parallel::Box& box = d.dd.decomposition().box(d.comm->rank());
+    const double skin = kHaloSkin * 2.0 * (2.0 * h_);
+    d.corners(grid);
+    grid.box_lo = box.lo;
+    grid.box_hi = box.hi;
+    grid.relevant = 2.0 * (2.0 * h_) + 0.5 * skin;
+    grid.complete = d.dd.halo().width() - 0.5 * skin;
+  }
   const CorrectionContext ctx{s.x, d.prim.u, s.volume, *d.geom, d.local, d.surface, t, dt, dx_, h_, U_, free_surface_,
-                              free_surface_ ? &corner : nullptr};
+                              free_surface_ ? &grid : nullptr};
   correction_->compute(ctx, d.delta);
+  if (free_surface_ && d.all_positions_needed(grid)) correction_->compute(ctx, d.delta);
   d.xdot = d.prim.u + d.delta;
   cut_wallward(*d.geom, d.local, opt_.wall_standoff * dx_, d.xdot,
                [&](const WallSegment& seg) { return walls_[seg.wall].motion_velocity(t); });

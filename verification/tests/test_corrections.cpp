@@ -443,7 +443,7 @@ TEST(Registry, CorrectionWithoutItsWallTermIsRejectedInADomainWithWalls) {
 }
 
 // A distributed run classifies on its local set (owned + halo) with the serial run's grid cells
-// (CorrectionContext::grid_corner, the lower corner of all particles). Open tanks with a 3 x 3 hole,
+// (SurfaceGrid: the corners of all particles). Open tanks with a 3 x 3 hole,
 // disturbed by up to 0.35 dx (8 patterns), cut at 8 positions: the particles right of the cut as
 // the local set, those right of cut + W (W = 3 x 2R + skin = 0.26, the solver's halo width) as its
 // owned ones. Their kinds must equal the classification of the whole tank. Without the corner
@@ -473,7 +473,10 @@ TEST(FreeSurface, AWindowOfTheSerialGridClassifiesTheOwnedParticlesAsTheWholeGri
       CorrectionContext in = local.input();
       std::vector<SurfaceKind> own_grid, windowed;
       classify_surface(in, p, own_grid);
-      in.grid_corner = &corner;
+      SurfaceGrid grid;  // only the corners: no particle is checked for being decided
+      grid.corner = corner;
+      grid.upper = all.x.rowwise().maxCoeff();
+      in.surface_grid = &grid;
       classify_surface(in, p, windowed);
       for (std::size_t k = 0; k < from.size(); ++k) {
         if (all.x(0, from[k]) <= cut + W) continue;
@@ -487,4 +490,58 @@ TEST(FreeSurface, AWindowOfTheSerialGridClassifiesTheOwnedParticlesAsTheWholeGri
   EXPECT_GT(owned, 5000);                      // measured 5879
   EXPECT_GE(rims, 4 * kPatterns * kCuts);      // the hole's rim in every scene (measured 81)
   EXPECT_GT(shifted, 0) << "the grid alignment no longer matters here: the test does not discriminate";  // 6
+}
+
+// A void at the edge of a local set (docs/parallel.md, "The free-surface grid"): the open tank's
+// 3 x 3 hole (x 0.475 .. 0.55) cut by the local set's edge x = 0.5, so that on the local set the hole
+// is open to the left. The subdomain is x >= 0.6; its relevant particles lie within 0.05 of it, so
+// the hole's right rim (x = 0.5625) is relevant; the local set holds every particle within 0.1 of
+// it. Locally the rim is physical (serially a void): its probe is counted undecided, and classified
+// again with every particle's position (SurfaceGrid::all) every relevant particle's kind is the
+// whole tank's. The relevant particles of the top surface are decided locally (their probes reach
+// the serial grid's border within the certain cells).
+TEST(FreeSurface, AVoidAtTheEdgeOfALocalSetIsUndecidedAndResolvedWithAllPositions) {
+  Scene all = open_tank_lattice(40, 20, 0.025, [](int a, int b) { return a >= 19 && a <= 21 && b >= 9 && b <= 11; });
+  for (int i = 0; i < all.x.cols(); ++i) all.x.col(i) += 0.1 * all.dx * Vec2(std::sin(7.0 * i), std::cos(3.0 * i));
+  all.build();
+  std::vector<SurfaceKind> serial;
+  const SurfaceParams p;
+  classify_surface(all.input(), p, serial);
+
+  Scene local = all;
+  std::vector<int> from;
+  for (int i = 0; i < all.x.cols(); ++i)
+    if (all.x(0, i) > 0.5) from.push_back(i);
+  local.x.resize(2, static_cast<int>(from.size()));
+  for (std::size_t k = 0; k < from.size(); ++k) local.x.col(static_cast<int>(k)) = all.x.col(from[k]);
+  local.build();
+  SurfaceGrid grid;
+  grid.corner = all.x.rowwise().minCoeff();
+  grid.upper = all.x.rowwise().maxCoeff();
+  grid.box_lo = Vec2(0.6, -INFINITY);
+  grid.box_hi = Vec2(INFINITY, INFINITY);
+  grid.relevant = 0.05;
+  grid.complete = 0.1;
+  CorrectionContext in = local.input();
+  in.surface_grid = &grid;
+  std::vector<SurfaceKind> windowed, resolved;
+  classify_surface(in, p, windowed);
+  const int undecided = grid.undecided;
+  grid.all = &all.x;
+  classify_surface(in, p, resolved);
+  int relevant_rims = 0, wrong_locally = 0, top = 0;
+  for (std::size_t k = 0; k < from.size(); ++k) {
+    const Vec2 x = all.x.col(from[k]);
+    if (x.x() <= 0.6 - grid.relevant) continue;
+    EXPECT_EQ(resolved[k], serial[from[k]]) << "particle " << from[k] << " at " << x.transpose();
+    relevant_rims += serial[from[k]] == SurfaceKind::void_rim;
+    wrong_locally += windowed[k] != serial[from[k]];
+    top += serial[from[k]] == SurfaceKind::physical;
+  }
+  // Measured: 3 relevant rim particles, all 3 wrong locally, 3 undecided; 18 on the top surface.
+  EXPECT_GE(relevant_rims, 1);              // the hole's right rim
+  EXPECT_GE(wrong_locally, 1);              // what the local set alone gets wrong
+  EXPECT_GE(undecided, wrong_locally);      // every one of them is undecided
+  EXPECT_LE(undecided, relevant_rims + 2);  // and few others (the top surface is decided)
+  EXPECT_GE(top, 15);
 }
