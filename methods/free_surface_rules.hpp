@@ -10,7 +10,10 @@
 //    uncovered cells are flood-filled from the grid border, and a surface particle whose outward
 //    normal beta_fs/|beta_fs| points into an uncovered region that is NOT reached from the border
 //    and is smaller than void_max_area (dx^2) is a void. In a case without a physical free surface
-//    (periodic or closed) every surface particle is a void.
+//    (periodic or closed) every surface particle is a void. On a distributed run's local set
+//    (CorrectionContext::surface_grid) the grid is a window of the serial run's, and the probes
+//    the local set cannot decide are counted for the caller (docs/parallel.md, "The free-surface
+//    grid").
 // 2. Physical surface particles keep only the tangential component of delta (Eq. 8 with the normal
 //    beta_fs/|beta_fs|; sum_j Gamma_ij alone would include the wall part next to walls).
 // 3. Particles within near_surface [dx] of a physical surface particle lose the outward normal
