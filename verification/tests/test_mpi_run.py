@@ -4,8 +4,11 @@ oger to t* = 0.05 with outputs at 0.025, serially and on NP ranks; every snapsho
 of the two files equal within 1e-12 after matching by id, mass and momentum conserved to 1e-14
 (verification/compare_runs.py). On 3 ranks also the lid-driven cavity 40^2 oger to t = 0.05. On 3 ranks, a breakdown: exit 3 on every rank with the serial message and outputs, and
 `fvpm export` refused (exit 2). On both, the Lobovsky dam break at H/dx = 15 to 0.2 s (free
-surface, gravity, the lifted gate). On 2 ranks, the refusal (exit 2, rank 0's message, no file) of
-subdomains thinner than the halo (with the largest rank count that fits).
+surface, gravity, the lifted gate). Subdomains thinner than the halo: Taylor-Green 20^2 on 2 ranks,
+the dam break at H/dx = 10 (instantaneous release, 0.1 s) on 3. fvpm resume on ranks (Taylor-Green 2 -> 2 on
+2; Taylor-Green and the dam break at 15, 1 -> 3, on 3), against the uninterrupted serial run. On 2
+ranks, the refusals (exit 2, rank 0's message, nothing written) of a halo wider than the period and
+of a resume with another key than time.end.
 Usage: test_mpi_run.py NP MPIEXEC [MPIEXEC_PREFLAGS...]; FVPM_BINARY and FVPM_SOURCE_DIR from the
 environment."""
 import os
@@ -14,12 +17,14 @@ import sys
 import tempfile
 from pathlib import Path
 
+import h5py
+
 HERE = Path(__file__).resolve().parent
 SOURCE = Path(os.environ.get("FVPM_SOURCE_DIR", HERE.parents[1]))
 BINARY = os.environ["FVPM_BINARY"]
 COMPARE = HERE.parent / "compare_runs.py"
-TG = ["--set", "discretisation.nx=50", "--set", "correction.type=oger", "--set", "time.end=0.05",
-      "--set", "time.output_interval=0.025"]
+TG_BASE = ["--set", "discretisation.nx=50", "--set", "correction.type=oger", "--set", "time.output_interval=0.025"]
+TG = [*TG_BASE, "--set", "time.end=0.05"]
 
 
 def run(cmd, cwd):
@@ -38,6 +43,26 @@ def serial_against_mpi(label, args, mpi, np_, tmp):
     rc, out = run(["/usr/bin/python3", str(COMPARE), a, b, "--tol", "1e-12"], tmp)
     print(out)
     return [f"{label}: {np_} ranks differ from the serial run"] if rc != 0 else []
+
+
+def resumed_against(label, args, ends, first, second, reference, tmp, compare=()):
+    """`fvpm run ARGS` to ends[0] by the command prefix `first` (serial or mpirun), then `fvpm resume
+    --set time.end=ends[1]` by `second`; the failures (exit statuses, or the file not equal to the
+    uninterrupted run's `reference` within 1e-12 by verification/compare_runs.py)."""
+    name = f"{label.replace(' ', '_')}_resumed.h5"
+    r1, out1 = run([*first, "run", *args, "--set", f"time.end={ends[0]}", "--out", name, "--quiet"], tmp)
+    r2, out2 = run([*second, "resume", name, "--set", f"time.end={ends[1]}"], tmp)
+    if r1 != 0 or r2 != 0 or "fvpm: resuming" not in out2:
+        return [f"{label}: run exit {r1}, resume exit {r2}\n{out1}\n{out2}"]
+    rc, out = run(["/usr/bin/python3", str(COMPARE), reference, name, "--tol", "1e-12", *compare], tmp)
+    print(f"{label}:\n{out}")
+    with h5py.File(Path(tmp) / name, "r") as f:
+        ranks, resumes = f.attrs.get("ranks"), f.attrs.get("resumes")
+    expect = 1 if second == [BINARY] else int(second[second.index("-np") + 1])
+    failures = [f"{label}: the resumed file differs from the uninterrupted run"] if rc != 0 else []
+    if ranks != expect or resumes != 1:
+        failures.append(f"{label}: root attributes ranks = {ranks}, resumes = {resumes}; expected {expect} and 1")
+    return failures
 
 
 def main():
@@ -61,9 +86,23 @@ def main():
 
         # A free surface, gravity and the lifted gate (moving, then removed at 0.14 s): the Lobovsky
         # dam break at H/dx = 15 to 0.2 s (~150 steps), every dataset and series equal by id.
-        dam = [str(SOURCE / "cases" / "dam_break.toml"), "--set", "discretisation.nx=15", "--set", "time.end=0.2",
-               "--set", "time.output_interval=0.1", "--quiet"]
+        dam_base = [str(SOURCE / "cases" / "dam_break.toml"), "--set", "discretisation.nx=15", "--set",
+                    "time.output_interval=0.1"]
+        dam = [*dam_base, "--set", "time.end=0.2", "--quiet"]
         failures += serial_against_mpi("dam break", dam, mpi, np_, tmp)
+
+        # fvpm resume on ranks: a run stopped at the first output and resumed to the end equals the
+        # uninterrupted serial run bit for bit, on the same rank count (Taylor-Green 2 -> 2) and on
+        # another (Taylor-Green and the dam break 1 -> 3): the restored state is distributed afresh,
+        # the layout depends only on it.
+        if np_ == "2":
+            failures += resumed_against("Taylor-Green 2 -> 2", [case, *TG_BASE], (0.025, 0.05), mpi, mpi, "serial.h5",
+                                        tmp, ["--period", "1", "--momentum"])
+        else:
+            failures += resumed_against("Taylor-Green 1 -> 3", [case, *TG_BASE], (0.025, 0.05), [BINARY], mpi,
+                                        "serial.h5", tmp, ["--period", "1", "--momentum"])
+            failures += resumed_against("dam break 1 -> 3", dam_base, (0.1, 0.2), [BINARY], mpi, "dam_break_serial.h5",
+                                        tmp)
 
         if np_ != "2":  # on 3 ranks (2 ranks check the refusals below): each test stays short
             # Walls: the lid-driven cavity 40^2 oger to t = 0.05 (~45 steps; walls kept whole on
@@ -91,12 +130,24 @@ def main():
             if rc != 2 or out.count("fvpm: error:") != 1 or "not distributed" not in out or (Path(tmp) / "serial.xdmf").exists():
                 failures.append(f"fvpm export under mpirun: exit {rc}, expected 2 with one message\n{out}")
 
+        # Subdomains thinner than the halo (10.4 dx) are not refused: the halo reaches every
+        # subdomain within its width, not only the adjacent ones. On 3 ranks the Lobovsky dam break
+        # at H/dx = 10 with instantaneous release to 0.1 s (400 steps): the 20 x 10 dx column cut
+        # 1 : 2 into slabs of 6.7 dx, thinner than its halo of 7.8 dx. On 2 ranks Taylor-Green 20^2
+        # to 0.05: slabs of 10 dx, the halo (0.52) wider than half the period.
+        if np_ == "2":
+            thin = [case, "--set", "discretisation.nx=20", "--set", "time.end=0.05", "--quiet"]
+            failures += serial_against_mpi("thin Taylor-Green", thin, mpi, np_, tmp)
+        else:
+            thin = [str(SOURCE / "cases" / "dam_break.toml"), "--set", "discretisation.nx=10", "--set", "gate.type=none",
+                    "--set", "time.end=0.1", "--set", "time.output_interval=0.05", "--quiet"]
+            failures += serial_against_mpi("thin dam break", thin, mpi, np_, tmp)
+
         # Refusals (on 2 ranks only: the same code on any count): exit 2 with rank 0's message
-        # (once), nothing written. The halo is 10.4 dx: subdomains of 10 dx (20^2 on 2 ranks) are
-        # too thin, and only 1 rank fits.
+        # (once), nothing written. The halo is 10.4 dx: at 10^2 it is wider than the period.
         refusals = [] if np_ != "2" else [
-            ("thin subdomains", [*mpi, "run", case, "--set", "discretisation.nx=20", "--out", "thin.h5",
-                                 "--quiet"], "thinner than the halo width 0.52; 1 ranks fit"),
+            ("a halo wider than the period", [*mpi, "run", case, "--set", "discretisation.nx=10", "--out", "wide.h5",
+                                              "--quiet"], "the halo width 1.04 exceeds the periodic length 1 in x"),
         ]
         for what, cmd, expect in refusals:
             rc, out = run(cmd, tmp)
@@ -106,6 +157,14 @@ def main():
                                 f"'{expect}' and no {name}\n{out}")
             else:
                 print(f"refused ({what}): " + next(l for l in out.splitlines() if "fvpm: error:" in l))
+        if np_ == "2":  # a resume under mpirun refused as serially: exit 2, one message, the file untouched
+            before = (Path(tmp) / "serial.h5").stat().st_mtime_ns
+            rc, out = run([*mpi, "resume", "serial.h5", "--set", "time.end=0.1", "--set", "discretisation.nx=20"], tmp)
+            if (rc != 2 or out.count("fvpm: error:") != 1 or "resume can only change time.end" not in out
+                    or (Path(tmp) / "serial.h5").stat().st_mtime_ns != before):
+                failures.append(f"refused resume under mpirun: exit {rc}, expected 2 with one message\n{out}")
+            else:
+                print("refused (resume): " + next(l for l in out.splitlines() if "fvpm: error:" in l))
     for f in failures:
         print("FAIL: " + f)
     return 1 if failures else 0
