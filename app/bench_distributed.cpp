@@ -64,7 +64,8 @@ Spread ghost_fraction(const std::vector<double>& all) {
 }
 
 // One size (collective); the exit status, rank 0 printing the message of a failure.
-int bench_size(int n, int steps, const std::string& correction, int rings, parallel::Communicator& comm) {
+int bench_size(int n, int steps, const std::string& correction, const std::string& halo_name,
+               parallel::Communicator& comm) {
   const bool root = comm.rank() == 0;
   std::optional<Simulation> loaded;
   try {
@@ -75,8 +76,13 @@ int bench_size(int n, int steps, const std::string& correction, int rings, paral
     return kExitBadInput;
   }
   Solver& s = *loaded->solver;
-  // The run's width (3 rings: bit for bit), or 2 rings (equal to round-off; docs/parallel.md).
-  const double width = (rings + Solver::kHaloSkin) * 2.0 * (2.0 * s.smoothing_length());
+  // The wide halo's width (3 rings: bit for bit), 2 rings (equal to round-off; docs/parallel.md),
+  // or the narrow halo's.
+  const HaloMode mode =
+      halo_name == "auto" ? run_halo_mode(s) : halo_name == "narrow" ? HaloMode::narrow : HaloMode::wide;
+  const double rings = halo_name == "2" ? 2.0 : 3.0;
+  const double width = mode == HaloMode::narrow ? s.halo_width(HaloMode::narrow)
+                                                : (rings + Solver::kHaloSkin) * 2.0 * (2.0 * s.smoothing_length());
   const parallel::RankCheck check = parallel::check_ranks(s.state().x, s.domain(), width, comm.size());
   if (!check.ok) {
     if (root)
@@ -84,7 +90,7 @@ int bench_size(int n, int steps, const std::string& correction, int rings, paral
                    check.reason.c_str());
     return kExitBadInput;
   }
-  s.distribute(comm, width);
+  s.distribute(comm, width, mode);
   for (int k = 0; k < kWarmUpSteps; ++k) s.step(1.0);
   const Timers t0 = s.timers();
   const long rebuilds0 = s.halo_rebuilds();
@@ -117,7 +123,8 @@ int bench_size(int n, int steps, const std::string& correction, int rings, paral
               owned.max, owned.max / owned.mean - 1.0);
   std::printf("  ghost fraction (ghosts / owned): mean %.4f, max %.4f\n", gf.mean, gf.max);
   std::printf("  compute s/step: max %.4e, mean %.4e (geometry, correction, fluxes, update)\n", cpu.max, cpu.mean);
-  std::printf("  halo exchange s/step: max %.4e, mean %.4e\n", halo.max, halo.mean);
+  std::printf("  halo exchange s/step: max %.4e, mean %.4e (%s halo)\n", halo.max, halo.mean,
+              mode == HaloMode::narrow ? "narrow" : "wide");
   std::printf("  rebuild s/step: max %.4e, mean %.4e (%ld halo rebuilds in the timed steps)\n", rebuild.max,
               rebuild.mean, s.halo_rebuilds() - rebuilds0);
   return kExitOk;
@@ -126,12 +133,13 @@ int bench_size(int n, int steps, const std::string& correction, int rings, paral
 
 }  // namespace
 
-int bench_distributed(const std::vector<int>& sizes, int steps, const std::string& correction, int rings, int ranks) {
+int bench_distributed(const std::vector<int>& sizes, int steps, const std::string& correction, const std::string& halo,
+                      int ranks) {
 #if !FVPM_MPI
   (void)sizes;
   (void)steps;
   (void)correction;
-  (void)rings;
+  (void)halo;
   return refuse_under_mpirun("bench", ranks);  // this build has no MPI
 #else
   (void)ranks;  // the environment's count; MPI's is authoritative
@@ -143,10 +151,10 @@ int bench_distributed(const std::vector<int>& sizes, int steps, const std::strin
     std::printf("Taylor-Green benchmark on %d MPI ranks, correction '%s', %d steps per size "
                 "(after %d warm-up steps)%s\n",
                 comm.size(), correction.c_str(), steps, kWarmUpSteps,
-                rings == kBitForBitRings ? "" : ", halo of 2 neighbour radii + skin (not bit for bit)");
+                halo == "2" ? ", halo of 2 neighbour radii + skin (not bit for bit)" : "");
   try {
     for (int n : sizes)
-      if (const int status = bench_size(n, steps, correction, rings, comm); status != kExitOk) return status;
+      if (const int status = bench_size(n, steps, correction, halo, comm); status != kExitOk) return status;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "\nfvpm: error (rank %d): %s\n", comm.rank(), e.what());
     comm.abort(kExitError);
@@ -156,12 +164,13 @@ int bench_distributed(const std::vector<int>& sizes, int steps, const std::strin
 #endif
 }
 
-int bench_under_mpirun(const std::vector<int>& sizes, int steps, const std::string& correction, int rings, int ranks) {
+int bench_under_mpirun(const std::vector<int>& sizes, int steps, const std::string& correction, const std::string& halo,
+                       int ranks) {
 #if !FVPM_MPI
   (void)sizes;
   (void)steps;
   (void)correction;
-  (void)rings;
+  (void)halo;
   std::fprintf(stderr, "fvpm: error: bench --ranks %d: this fvpm was built without MPI (FVPM_MPI=OFF)\n", ranks);
   return kExitBadInput;
 #else
@@ -188,7 +197,7 @@ int bench_under_mpirun(const std::vector<int>& sizes, int steps, const std::stri
     size_list += std::to_string(n);
   }
   args.insert(args.end(), {self, "bench", "--sizes", size_list, "--steps", std::to_string(steps), "--correction",
-                           correction, "--halo", std::to_string(rings)});
+                           correction, "--halo", halo});
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

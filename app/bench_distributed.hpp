@@ -12,15 +12,18 @@ namespace fvpm {
 // mean and max over the ranks), the load imbalance (max owned / mean owned - 1) and the compute,
 // halo exchange and rebuild (migration + halo lists) time per step, max and mean over the ranks.
 // Exit 2 (rank 0's message) for a build without MPI or a rank count the subdomains cannot carry.
-// rings: the halo width in neighbour radii 2R (plus the skin): kBitForBitRings = 3, the width of
-// `fvpm run`; 2 measures the narrower halo that equals the serial run to round-off only.
-constexpr int kBitForBitRings = 3;
-int bench_distributed(const std::vector<int>& sizes, int steps, const std::string& correction, int rings, int ranks);
+// halo: "auto" (fvpm run's choice for Taylor-Green, run_halo_mode()), "wide" or "3" (3 neighbour
+// radii 2R + skin, the redundant kernels), "narrow" (2R + skin, the exchanged dependencies; both bit
+// for bit), "2" (the wide path on 2 x 2R + skin: equal to the serial run to round-off only).
+inline const std::vector<std::string> kBenchHalos = {"auto", "wide", "narrow", "3", "2"};
+int bench_distributed(const std::vector<int>& sizes, int steps, const std::string& correction, const std::string& halo,
+                      int ranks);
 
 // `fvpm bench --ranks R` (R > 1) outside mpirun: replaces this process by `mpirun -np R` of this
 // executable with the same bench options (the mpiexec CMake found, else `mpirun` on PATH), with
 // OMP_NUM_THREADS=1 unless it is set (one thread per rank). Exit 2 for a build without MPI, 1 if
 // mpirun cannot be started; otherwise mpirun's exit status.
-int bench_under_mpirun(const std::vector<int>& sizes, int steps, const std::string& correction, int rings, int ranks);
+int bench_under_mpirun(const std::vector<int>& sizes, int steps, const std::string& correction, const std::string& halo,
+                       int ranks);
 
 }  // namespace fvpm

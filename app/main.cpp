@@ -37,7 +37,7 @@ const char* const kUsage = R"(Usage:
   fvpm export RUN.h5 [--out FILE.xdmf] [--quiet]
   fvpm study STUDY.toml [--out DIR] [--jobs N] [--ranks R [--oversubscribe]] [--no-figures] [--dry-run] [--reuse]
   fvpm cases [--files] | methods
-  fvpm bench [--sizes 50,100,200] [--steps N] [--correction TYPE] [--ranks R [--halo 3|2]]
+  fvpm bench [--sizes 50,100,200] [--steps N] [--correction TYPE] [--ranks R [--halo auto|wide|narrow|2]]
   fvpm COMMAND --help
 )";
 
@@ -52,7 +52,7 @@ struct Request {
   int bench_steps = 10;
   std::string bench_correction = "none";
   int bench_ranks = 0;  // --ranks (0: not given)
-  int bench_halo = fvpm::kBitForBitRings;  // --halo
+  std::string bench_halo = "auto";  // --halo
   bool case_files = false;  // fvpm cases --files
 };
 
@@ -166,9 +166,10 @@ void add_bench(CLI::App& app, Request& r) {
       ->type_name("R")
       ->check(positive_integer());
   c->add_option("--halo", r.bench_halo,
-                "distributed: halo width in neighbour radii 2R (+ skin); 3 is fvpm run's (bit for bit), 2 equal to "
-                "round-off only")
-      ->check(CLI::IsMember({2, 3}))
+                "distributed: auto (fvpm run's choice), wide (3 neighbour radii 2R + skin, redundant kernels), narrow "
+                "(2R + skin, exchanged dependencies; both bit for bit), 2 (2 x 2R + skin, redundant: equal to "
+                "round-off only); 3 = wide")
+      ->check(CLI::IsMember(fvpm::kBenchHalos))
       ->capture_default_str();
 }
 

@@ -31,12 +31,18 @@ int refuse(bool root, const std::string& message) {
   return kExitBadInput;
 }
 
+std::string halo_env() {
+  const char* v = std::getenv("FVPM_HALO");
+  return v == nullptr ? "" : v;
+}
+
 #if FVPM_MPI
 // Why this case cannot run on `ranks` ranks ("" if it can).
 std::string distribution_refusal(const Simulation& sim, int ranks) {
   const Solver& s = *sim.solver;
   const std::string not_yet = " are not distributed yet (docs/parallel.md); run this case without mpirun";
-  const parallel::RankCheck check = parallel::check_ranks(s.state().x, s.domain(), s.halo_width(), ranks);
+  const parallel::RankCheck check =
+      parallel::check_ranks(s.state().x, s.domain(), s.halo_width(run_halo_mode(s)), ranks);
   if (!check.ok) return check.reason;
   return "";
 }
@@ -54,6 +60,11 @@ void report_distribution(const Solver& s, parallel::Communicator& comm, bool qui
   comm.max(std::span<double>(&busiest, 1));
   if (quiet || comm.rank() != 0) return;
   const int R = comm.size();
+  if (s.halo_mode() == HaloMode::narrow)
+    std::printf("fvpm: narrow halo (2R + skin; the ghosts' A_ji, transport velocity and gradients exchanged)\n");
+  else
+    std::printf("fvpm: wide halo (3 x 2R + skin, redundant kernels on the ghosts%s)\n",
+                s.narrow_halo_possible() ? "" : "; a free surface: the narrow halo does not classify free surfaces");
   std::printf("fvpm: %d MPI ranks: %.0f owned + %.0f ghosts per rank on average (ghost fraction %.2f), %ld halo rebuilds; "
               "kernels %.3g s on the busiest rank, %.3g s on average, halo exchanges %.3g s and rebuilds %.3g s "
               "on average, of %.3g s\n",
@@ -62,6 +73,17 @@ void report_distribution(const Solver& s, parallel::Communicator& comm, bool qui
 #endif
 
 }  // namespace
+
+HaloMode run_halo_mode(const Solver& s) {
+  if (!s.narrow_halo_possible() || halo_env() == "wide") return HaloMode::wide;
+  return HaloMode::narrow;
+}
+
+std::string halo_env_error() {
+  const std::string v = halo_env();
+  if (v.empty() || v == "wide" || v == "narrow") return "";
+  return "FVPM_HALO: '" + v + "' is not a halo (wide or narrow)";
+}
 
 int launched_rank() {
   const char* v = std::getenv("OMPI_COMM_WORLD_RANK");
@@ -106,6 +128,7 @@ int run_distributed(const RunCommand& cmd, int ranks) {
     return kExitError;
   }
   Simulation& sim = *loaded;
+  if (const std::string why = halo_env_error(); !why.empty()) return refuse(root, why);
   (void)ranks;  // the environment's count; MPI's is authoritative
   if (const std::string why = distribution_refusal(sim, comm.size()); !why.empty())
     return refuse(root, cmd.case_file + ": cannot run on " + std::to_string(comm.size()) + " MPI ranks: " + why);
@@ -114,7 +137,8 @@ int run_distributed(const RunCommand& cmd, int ranks) {
     return run_loaded(sim, cmd, [](int status) { return status == kExitOk; });
   }
   try {
-    sim.solver->distribute(comm, sim.solver->halo_width());
+    const HaloMode mode = run_halo_mode(*sim.solver);
+    sim.solver->distribute(comm, sim.solver->halo_width(mode), mode);
     // Rank 0 creates the run file; every rank learns whether it could (the largest status).
     auto agree = [&](int status) {
       double v = status;

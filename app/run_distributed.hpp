@@ -7,6 +7,7 @@
 #include <string>
 
 #include "app/run.hpp"
+#include "solver/solver.hpp"
 
 namespace fvpm {
 
@@ -24,6 +25,13 @@ int launched_rank();
 // it; a breakdown on any rank ends every rank with exit 3. A runtime error on one rank aborts the
 // job (MPI_Abort, exit status 1).
 int run_distributed(const RunCommand& cmd, int ranks);
+
+// The halo `fvpm run` uses on several ranks (docs/parallel.md, "The halo choice"): the narrow one
+// for a case without a free surface, the wide one for a free surface (the narrow halo does not
+// classify free surfaces). $FVPM_HALO = wide or narrow overrides the default; narrow still falls
+// back to wide for a free surface. halo_env_error(): why $FVPM_HALO is invalid ("" if it is not).
+HaloMode run_halo_mode(const Solver& s);
+std::string halo_env_error();
 
 // `fvpm resume` under mpirun: not distributed yet (exit 2, rank 0's message).
 int refuse_distributed_resume(const std::string& file, int ranks);

@@ -10,6 +10,7 @@ add_library(fvpm_solver
   fluxes.cpp
   solver.cpp
   solver_distributed.cpp
+  narrow_halo.cpp
   run_driver.cpp
   hdf5_file.cpp
   side_file.cpp

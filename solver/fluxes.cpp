@@ -38,6 +38,10 @@ struct FluxEvaluator::Gathered {
 
 void FluxEvaluator::evaluate(const FluxInput& in, Rates& out) {
   gradients(in);
+  evaluate_rates(in, out);
+}
+
+void FluxEvaluator::evaluate_rates(const FluxInput& in, Rates& out) {
   const int M = static_cast<int>(in.geometry.neighbours().j.size());
   fmass_.resize(M);  // every entry is written by its pair (zero for a pair without a face)
   fmom_.resize(M);
@@ -67,7 +71,7 @@ void FluxEvaluator::gradients(const FluxInput& in) {
 #pragma omp parallel for schedule(static) reduction(+ : guards)
   for (int i = 0; i < N; ++i) {
     guarded_[static_cast<std::size_t>(i)] = 0;
-    if (!need_grad) {
+    if (!need_grad || (in.active && !(*in.active)[i])) {
       grad_rho_[i].setZero();
       grad_u_[i].setZero();
       continue;
@@ -188,6 +192,12 @@ void FluxEvaluator::gather(const FluxInput& in, Rates& out) const {
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     Gathered a;
+    if (in.active && !(*in.active)[i]) {
+      out.dmass[i] = 0.0;
+      out.dmomentum.col(i).setZero();
+      out.dvolume[i] = 0.0;
+      continue;
+    }
     gather_pairs(in, i, a);
     gather_free_surface(in, i, a);
     gather_walls(in, i, a);
@@ -227,6 +237,7 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
   const double* __restrict gu = grad_u_.data()->data();      // column-major 2x2 per particle
   double* __restrict fmass = fmass_.data();
   double* __restrict fmom = fmom_.data()->data();
+  const char* act = in.active ? in.active->data() : nullptr;
 
 #pragma omp parallel
   {
@@ -260,8 +271,10 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
       const double xdi0 = xd[2 * i], xdi1 = xd[2 * i + 1];
       const double rhoi = rho[i], ui0 = u[2 * i], ui1 = u[2 * i + 1];
       const double* Gi = gu + 4 * i;  // (0,0), (1,0), (0,1), (1,1)
+      const bool i_active = act == nullptr || act[i];
       for (int k = k1; k < k2; ++k) {
         const int j = jj[k];
+        if (!i_active && !act[j]) continue;  // a pair of two inactive particles: not needed
         const int r = rev[k];
         const double* gq = geo.data() + 3 * (k - k1);
         const double a0 = Aij[2 * k], a1 = Aij[2 * k + 1], b0 = Aji[2 * k], b1 = Aji[2 * k + 1];

@@ -53,6 +53,10 @@ struct FluxInput {
   double dx;
   double t;  // stage time (moving walls)
   Vec2 body_force = Vec2::Zero();  // uniform acceleration g at the stage time
+  // Null: every particle. Else only the particles with (*active)[i] != 0 get gradients and rates,
+  // and only the pairs with an active particle are computed (a distributed run's narrow halo: the
+  // inactive ghosts' gradients are set from their owners between the two phases).
+  const std::vector<char>* active = nullptr;
 };
 
 class FluxEvaluator {
@@ -61,6 +65,12 @@ class FluxEvaluator {
   void evaluate(const FluxInput& in, Rates& out);
   // Only the gradient phase of evaluate() (its guard count), for a refresh that needs no rates.
   void evaluate_gradients(const FluxInput& in) { gradients(in); }
+  // The rest of evaluate() after evaluate_gradients(): pair fluxes and gather, with the gradients
+  // as they are now (the narrow halo sets the ghosts' in between).
+  void evaluate_rates(const FluxInput& in, Rates& out);
+  // The gradients of the last gradient phase, per particle: grad rho and grad u (narrow halo).
+  std::vector<Vec2>& density_gradients() { return grad_rho_; }
+  std::vector<Mat2>& velocity_gradients() { return grad_u_; }
   int guard_activations() const { return guard_count_; }  // in the last evaluate()
   // Whether particle i's gradients fell back to Gamma/V in the last evaluate() (a distributed run
   // counts its owned particles' only).

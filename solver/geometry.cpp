@@ -577,6 +577,15 @@ struct Geometry::Workspace {
 };
 
 void Geometry::compute(const Points& x, const Domain& domain, double R, bool compute_volume) {
+  compute_particles(x, domain, R, compute_volume, nullptr);
+}
+
+void Geometry::compute_active(const Points& x, const Domain& domain, double R, const std::vector<char>& active) {
+  compute_particles(x, domain, R, false, active.data());
+}
+
+void Geometry::compute_particles(const Points& x, const Domain& domain, double R, bool compute_volume,
+                                 const char* active) {
   const int N = static_cast<int>(x.cols());
   neighbours_.find(x, domain, 2.0 * R, nl_);
   reset(N, compute_volume);
@@ -588,7 +597,15 @@ void Geometry::compute(const Points& x, const Domain& domain, double R, bool com
   {
     Workspace w;
 #pragma omp for schedule(dynamic, 64)
-    for (int i = 0; i < N; ++i) particle(i, x, domain, shifts, R, compute_volume, w);
+    for (int i = 0; i < N; ++i) {
+      if (active == nullptr || active[i]) {
+        particle(i, x, domain, shifts, R, compute_volume, w);
+        continue;
+      }
+      // Inactive: its entries (and their reverse slots, written by no one else) zero, no walls.
+      for (int k = nl_.start[i]; k < nl_.start[i + 1]; ++k) A_[k] = A_ji_[nl_.rev[k]] = Vec2::Zero();
+      wall_tmp_[i].clear();
+    }
     retests += w.retests;
     coincident += w.coincident;
     max_nb = std::max(max_nb, w.max_neighbours);

@@ -70,6 +70,18 @@ class Geometry {
   // as the A_ji of its reverse entry) and the wall pieces; the wall entries gathered into CSR; the
   // volumes.
   void compute(const Points& x, const Domain& domain, double R, bool compute_volume);
+  // The same for the particles with active[i] != 0 only (the owned particles of a distributed run's
+  // narrow halo, docs/parallel.md): the neighbour list is every particle's, but the sweeps, wall
+  // pieces and free-surface vectors are those of the active particles; an inactive particle has no
+  // wall entries, zero free-surface vectors, and its A_ij (and their A_ji slots) are zero until
+  // set_one_sided() supplies them. An active particle's values are compute()'s bit for bit.
+  void compute_active(const Points& x, const Domain& domain, double R, const std::vector<char>& active);
+  // Sets A_ij of entry k (and the A_ji of its reverse entry) to a value computed elsewhere (by the
+  // owner of the entry's particle; the narrow halo).
+  void set_one_sided(int k, const Vec2& a) {
+    A_[k] = a;
+    A_ji_[nl_.rev[k]] = a;
+  }
 
   int size() const { return static_cast<int>(beta_fs_.size()); }
   // Neighbours within 2R: entry k of particle i (k in [start[i], start[i+1])) is j = j[k], x_ij = xij[k].
@@ -103,6 +115,7 @@ class Geometry {
  private:
   struct Workspace;  // per-thread scratch of the per-particle phases (geometry.cpp)
   void reset(int N, bool compute_volume);
+  void compute_particles(const Points& x, const Domain& domain, double R, bool compute_volume, const char* active);
   void particle(int i, const Points& x, const Domain& domain, const std::vector<Vec2>& shifts, double R,
                 bool compute_volume, Workspace& w);
   void gather_wall_entries();

@@ -61,6 +61,11 @@ struct RestartPoint {
   std::vector<VoidEvent> void_events;
 };
 
+// The halo of a distributed run (docs/parallel.md): wide, (3 + skin) 2R, every kernel run
+// redundantly on the ghosts, one exchange per stage; narrow, (1 + skin) 2R, the kernels on the owned
+// particles only and three exchanges per stage (solver/narrow_halo.hpp; not for free surfaces).
+enum class HaloMode { wide, narrow };
+
 struct Timers {
   double geometry = 0.0, correction = 0.0, fluxes = 0.0, update = 0.0;
   // Distributed runs only: halo exchanges with the layout of the local set, and halo rebuilds
@@ -82,11 +87,17 @@ class Solver {
   // a serial solver would (state in id order), the other ranks' only time, steps and last dt.
   // Every step() and refresh() is then collective. Throws std::invalid_argument for a case with
   // walls or a free surface (not distributed yet) or after restore().
-  void distribute(parallel::Communicator& comm, double halo_width);
+  // HaloMode::narrow: the narrow halo (halo_width(HaloMode::narrow) at least); throws
+  // std::invalid_argument for a case with a free surface (narrow_halo_possible()).
+  void distribute(parallel::Communicator& comm, double halo_width, HaloMode mode = HaloMode::wide);
   bool distributed() const { return dist_ != nullptr; }
   // The halo width the distributed step needs: every dependency of an owned particle's rates lies
-  // within 3 x 2R (docs/parallel.md), plus kHaloSkin x 2R for the motion between halo rebuilds.
-  double halo_width() const;
+  // within 3 x 2R (docs/parallel.md), plus kHaloSkin x 2R for the motion between halo rebuilds;
+  // with the narrow halo, 1 x 2R plus the skin.
+  double halo_width(HaloMode mode = HaloMode::wide) const;
+  HaloMode halo_mode() const;
+  // The narrow halo needs no surface classification beyond 2R: cases without a free surface.
+  bool narrow_halo_possible() const { return !free_surface_; }
   static constexpr double kHaloSkin = 0.25;
   // Distributed: halo rebuilds (migrations) so far, and the particles of this rank's local set
   // that it does not own (each once: periodic images of a particle are one ghost).

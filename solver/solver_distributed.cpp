@@ -19,6 +19,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "solver/narrow_halo.hpp"
 #include "solver/parallel/domain_decomposition.hpp"
 #include "solver/solver.hpp"
 #include "solver/wallward_cut.hpp"
@@ -59,6 +60,7 @@ struct Solver::Distributed {
   std::vector<char> surface;
   FluxEvaluator flux;
   long rebuilds = 0;
+  std::unique_ptr<NarrowHalo> narrow;  // the narrow halo's exchanges (null: the wide halo)
 };
 
 void Solver::Distributed::layout() {
@@ -81,18 +83,24 @@ void Solver::Distributed::layout() {
     if (source[k] >= 0) own_slot[source[k]] = k;
   }
   loc.resize(N);
+  if (narrow) narrow->layout(source, ids, dd.halo(), comm->rank());
 }
 
 Solver::~Solver() = default;
 void Solver::DistributedDeleter::operator()(Distributed* d) const { delete d; }
 
-double Solver::halo_width() const { return (3.0 + kHaloSkin) * 2.0 * (2.0 * h_); }
+double Solver::halo_width(HaloMode mode) const {
+  return ((mode == HaloMode::narrow ? 1.0 : 3.0) + kHaloSkin) * 2.0 * (2.0 * h_);
+}
+HaloMode Solver::halo_mode() const { return dist_ && dist_->narrow ? HaloMode::narrow : HaloMode::wide; }
 long Solver::halo_rebuilds() const { return dist_ ? dist_->rebuilds : 0; }
 int Solver::ghosts() const { return dist_ ? static_cast<int>(dist_->source.size()) - dist_->owned() : 0; }
 int Solver::owned() const { return dist_ ? dist_->owned() : size(); }
 
-void Solver::distribute(parallel::Communicator& comm, double width) {
+void Solver::distribute(parallel::Communicator& comm, double width, HaloMode mode) {
   if (dist_) throw std::invalid_argument("Solver::distribute: already distributed");
+  if (mode == HaloMode::narrow && !narrow_halo_possible())
+    throw std::invalid_argument("Solver::distribute: the narrow halo does not classify free surfaces (use the wide halo)");
   if (steps_ != 0) throw std::invalid_argument("Solver::distribute: only a new run can be distributed");
   // refresh_distributed() puts particle `id` at index id, as a new run has them.
   for (int i = 0; i < size(); ++i)
@@ -101,6 +109,7 @@ void Solver::distribute(parallel::Communicator& comm, double width) {
   Distributed& d = *dist_;
   d.own = state_;
   d.ids = ids_;
+  if (mode == HaloMode::narrow) d.narrow = std::make_unique<NarrowHalo>();
   d.dd.partition_replicated(d.own, d.ids);
   d.layout();
   d.x_ref = d.own.x;
@@ -180,8 +189,16 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
   const int N = s.size(), n = d.owned();
   if (moving_walls_) d.local.segments = walls_at(t);  // as the serial move_walls(t)
   auto t0 = Clock::now();
-  d.geom->compute(s.x, d.local, 2.0 * h_, false);
-  timers_.geometry += seconds_since(t0);
+  if (d.narrow) {  // the owned particles' sweeps, then the ghosts' A_ji from their owners
+    d.geom->compute_active(s.x, d.local, 2.0 * h_, d.narrow->active());
+    timers_.geometry += seconds_since(t0);
+    t0 = Clock::now();
+    d.narrow->exchange_one_sided(*d.geom, d.dd.halo(), *d.comm);
+    timers_.halo += seconds_since(t0);
+  } else {
+    d.geom->compute(s.x, d.local, 2.0 * h_, false);
+    timers_.geometry += seconds_since(t0);
+  }
   const NeighbourList& nl = d.geom->neighbours();
 
   t0 = Clock::now();
@@ -265,10 +282,20 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
 
   t0 = Clock::now();
   FluxInput fin{*d.geom, d.local, d.prim, s.x, d.xdot, s.volume, walls_, eos_, mu_, dx_, t, case_->body_force(t)};
-  if (rates)
-    d.flux.evaluate(fin, *rates);
-  else
+  if (d.narrow) {  // the owned particles' gradients, the ghosts' (and their xdot) from their owners
+    fin.active = &d.narrow->active();
     d.flux.evaluate_gradients(fin);
+    const auto t1 = Clock::now();
+    d.narrow->exchange_transport(d.xdot, d.flux, d.dd.halo(), *d.comm);
+    const double exchange = seconds_since(t1);
+    timers_.halo += exchange;
+    timers_.fluxes -= exchange;
+    if (rates) d.flux.evaluate_rates(fin, *rates);
+  } else if (rates) {
+    d.flux.evaluate(fin, *rates);
+  } else {
+    d.flux.evaluate_gradients(fin);
+  }
   // The owned particles' fallbacks, summed over the ranks: the serial count.
   double guards = 0.0;
   for (int o = 0; o < n; ++o) guards += d.flux.guarded(d.own_slot[o]) ? 1.0 : 0.0;

@@ -43,14 +43,16 @@ void advance(Solver& s, int steps) {
 }  // namespace
 
 // rebuilds: whether the particles move far enough in `steps` to rebuild the halo at least once.
-void expect_distributed_equals_serial(const std::function<Simulation()>& load, int steps, bool rebuilds) {
+void expect_distributed_equals_serial(const std::function<Simulation()>& load, int steps, bool rebuilds,
+                                     HaloMode mode = HaloMode::wide) {
   Simulation serial = load();
   advance(*serial.solver, steps);
   Simulation dist = load();
   parallel::SerialCommunicator one;
   Solver& s = *dist.solver;
-  s.distribute(one, s.halo_width());
+  s.distribute(one, s.halo_width(mode), mode);
   EXPECT_TRUE(s.distributed());
+  EXPECT_EQ(s.halo_mode(), mode);
   EXPECT_EQ(s.owned(), s.size());
   EXPECT_EQ(s.ghosts(), 0);  // one rank: every ghost is an image of its own particles, dropped
   advance(s, steps);
@@ -93,6 +95,28 @@ TEST(DistributedSolver, OneProcessWithAFreeSurfaceAndAMovingGateEqualsTheSerialS
   expect_distributed_equals_serial(
       [] { return load_simulation(fvpm::testing::source_dir() + "/cases/dam_break.toml", {"discretisation.nx=15"}); },
       60, false);
+}
+
+// The narrow halo's path on one process (owned-only kernels, the exchanges with no partner): the
+// MPI tests check it on 2 and 3 ranks.
+TEST(DistributedSolver, NarrowHaloOnOneProcessEqualsTheSerialSolverExactly) {
+  expect_distributed_equals_serial([] { return load_simulation_from_string(kTaylorGreen, "tg.toml", {}); }, 20, true,
+                                   HaloMode::narrow);
+  expect_distributed_equals_serial(
+      [] {
+        return load_simulation(fvpm::testing::source_dir() + "/cases/lid_driven_cavity.toml",
+                               {"discretisation.nx=20", "correction.type=oger"});
+      },
+      20, false, HaloMode::narrow);
+}
+
+// The narrow halo does not classify free surfaces: refused for the dam break.
+TEST(DistributedSolver, NarrowHaloRefusesAFreeSurface) {
+  parallel::SerialCommunicator one;
+  Simulation dam = load_simulation(fvpm::testing::source_dir() + "/cases/dam_break.toml", {"discretisation.nx=15"});
+  EXPECT_FALSE(dam.solver->narrow_halo_possible());
+  EXPECT_THROW(dam.solver->distribute(one, dam.solver->halo_width(HaloMode::narrow), HaloMode::narrow),
+               std::invalid_argument);
 }
 
 TEST(DistributedSolver, RefusesResumeAndARunUnderWay) {

@@ -150,6 +150,31 @@ TEST(MpiSolver, TaylorGreenEqualsSerialAndConserves) {
   }
 }
 
+// The narrow halo (1 x 2R + skin, the kernels on the owned particles, the ghosts' A_ji, xdot and
+// gradients exchanged): the serial fields exactly (asserted to 1e-12; measured 0). The test below
+// is its counterpart: the same width without the exchanges (the redundant path) differs.
+TEST(MpiSolver, NarrowHaloEqualsSerialAndConserves) {
+  const Reference& ref = reference();
+  Simulation dist = load();
+  Solver& s = *dist.solver;
+  const double m0 = s.state().mass.sum();
+  const double pscale = s.state().momentum.cwiseAbs().sum();
+  const Vec2 p0 = s.state().momentum.rowwise().sum();
+  s.distribute(world(), s.halo_width(HaloMode::narrow), HaloMode::narrow);
+  EXPECT_EQ(s.halo_mode(), HaloMode::narrow);
+  EXPECT_GT(s.ghosts(), 0);
+  advance(s, 0, kSteps);
+  EXPECT_EQ(s.steps(), ref.steps);
+  EXPECT_NEAR(s.time(), ref.time, kEquivalence * ref.time);
+  EXPECT_NEAR(s.correction_speed_bound(), ref.bound, kEquivalence * ref.bound);
+  EXPECT_GT(s.halo_rebuilds(), 1);
+  if (world().rank() == 0) {
+    EXPECT_LT(max_field_difference(ref.full, View(s), true), kEquivalence);
+    EXPECT_LT(std::abs(s.state().mass.sum() - m0), 1e-14 * m0);
+    EXPECT_LT((Vec2(s.state().momentum.rowwise().sum()) - p0).norm(), 1e-14 * pscale);
+  }
+}
+
 // 1 x 2R + skin: the A_ji of an owned particle's neighbour j near the halo's edge lacks j's own
 // neighbours (2 x 2R + skin already gives the serial fields to round-off: docs/parallel.md).
 TEST(MpiSolver, TooNarrowHaloDiffers) {
