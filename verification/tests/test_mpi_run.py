@@ -2,10 +2,13 @@
 """`fvpm run` under mpirun (ctest mpi_run_np2, mpi_run_np3; docs/parallel.md): Taylor-Green 50^2
 oger to t* = 0.05 with outputs at 0.025, serially and on NP ranks; every snapshot field and series
 of the two files equal within 1e-12 after matching by id, mass and momentum conserved to 1e-14
-(verification/compare_runs.py). On 3 ranks also the lid-driven cavity 40^2 oger to t = 0.05. On 3 ranks, a breakdown: exit 3 on every rank with the serial message and outputs, and
+(verification/compare_runs.py); the narrow halo (fvpm run's default without a free surface), on 2
+ranks also the wide one (FVPM_HALO=wide). On 3 ranks also the lid-driven cavity 40^2 oger and the
+complex cavity 50^2 to t = 0.05 (narrow halo). On 3 ranks, a breakdown: exit 3 on every rank with the serial message and outputs, and
 `fvpm export` refused (exit 2). On both, the Lobovsky dam break at H/dx = 15 to 0.2 s (free
-surface, gravity, the lifted gate). On 2 ranks, the refusal (exit 2, rank 0's message, no file) of
-subdomains thinner than the halo (with the largest rank count that fits).
+surface, gravity, the lifted gate; the wide halo even with FVPM_HALO=narrow, named in the run
+summary). On 2 ranks, the refusals (exit 2, rank 0's message, no file) of subdomains thinner than
+the (wide) halo (with the largest rank count that fits) and of a bad FVPM_HALO.
 Usage: test_mpi_run.py NP MPIEXEC [MPIEXEC_PREFLAGS...]; FVPM_BINARY and FVPM_SOURCE_DIR from the
 environment."""
 import os
@@ -22,19 +25,27 @@ TG = ["--set", "discretisation.nx=50", "--set", "correction.type=oger", "--set",
       "--set", "time.output_interval=0.025"]
 
 
-def run(cmd, cwd):
-    p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=120)
+def run(cmd, cwd, halo=None):
+    """halo: FVPM_HALO for the run (None: the default, narrow where possible)."""
+    env = dict(os.environ)
+    env.pop("FVPM_HALO", None)
+    if halo is not None:
+        env["FVPM_HALO"] = halo
+    p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=120, env=env)
     return p.returncode, p.stdout + p.stderr
 
 
-def serial_against_mpi(label, args, mpi, np_, tmp):
-    """Run `fvpm run ARGS` serially and under mpi; the failures (exit statuses, or the files not
-    equal within 1e-12 by verification/compare_runs.py)."""
+def serial_against_mpi(label, args, mpi, np_, tmp, halo=None, expect_halo=None):
+    """Run `fvpm run ARGS` serially and under mpi; the failures (exit statuses, the halo the run
+    summary names if expect_halo is given, or the files not equal within 1e-12 by
+    verification/compare_runs.py)."""
     a, b = f"{label.replace(' ', '_')}_serial.h5", f"{label.replace(' ', '_')}_mpi.h5"
     rs, outs = run([BINARY, "run", *args, "--out", a], tmp)
-    rm, outm = run([*mpi, "run", *args, "--out", b], tmp)
+    rm, outm = run([*mpi, "run", *[x for x in args if x != "--quiet"], "--out", b], tmp, halo)
     if rs != 0 or rm != 0:
         return [f"{label}: serial exit {rs}, mpi exit {rm}\n{outs}\n{outm}"]
+    if expect_halo is not None and f"fvpm: {expect_halo} halo" not in outm:
+        return [f"{label}: the run summary does not name the {expect_halo} halo\n{outm}"]
     rc, out = run(["/usr/bin/python3", str(COMPARE), a, b, "--tol", "1e-12"], tmp)
     print(out)
     return [f"{label}: {np_} ranks differ from the serial run"] if rc != 0 else []
@@ -61,16 +72,26 @@ def main():
 
         # A free surface, gravity and the lifted gate (moving, then removed at 0.14 s): the Lobovsky
         # dam break at H/dx = 15 to 0.2 s (~150 steps), every dataset and series equal by id.
+        # The wide halo there (the narrow one does not classify free surfaces), named in the summary.
         dam = [str(SOURCE / "cases" / "dam_break.toml"), "--set", "discretisation.nx=15", "--set", "time.end=0.2",
                "--set", "time.output_interval=0.1", "--quiet"]
-        failures += serial_against_mpi("dam break", dam, mpi, np_, tmp)
+        failures += serial_against_mpi("dam break", dam, mpi, np_, tmp, halo="narrow", expect_halo="wide")
 
         if np_ != "2":  # on 3 ranks (2 ranks check the refusals below): each test stays short
             # Walls: the lid-driven cavity 40^2 oger to t = 0.05 (~45 steps; walls kept whole on
             # every rank, the wall diagnostics reduced). Mass conserved, momentum not (the walls).
             cavity = [str(SOURCE / "cases" / "lid_driven_cavity.toml"), "--set", "discretisation.nx=40", "--set",
                       "correction.type=oger", "--set", "time.end=0.05", "--set", "time.output_interval=0.025", "--quiet"]
-            failures += serial_against_mpi("cavity", cavity, mpi, np_, tmp)
+            failures += serial_against_mpi("cavity", cavity, mpi, np_, tmp, expect_halo="narrow")
+            # Walls with corners and bumps: the complex cavity at 50^2 to t = 0.05 (narrow halo).
+            complex_cavity = [str(SOURCE / "cases" / "lid_driven_cavity_complex.toml"), "--set",
+                              "discretisation.nx=50", "--set", "time.end=0.05", "--set", "time.output_interval=0.025",
+                              "--quiet"]
+            failures += serial_against_mpi("complex cavity", complex_cavity, mpi, np_, tmp, expect_halo="narrow")
+        else:
+            # The wide halo through fvpm run (FVPM_HALO=wide): Taylor-Green as above, bit for bit.
+            failures += serial_against_mpi("wide halo", [case, *TG, "--quiet"], mpi, np_, tmp, halo="wide",
+                                           expect_halo="wide")
             # A breakdown (the smallest spacing of the jittered start, 0.604 dx, below the stop): exit 3
             # on every rank at step 0 with the serial message (from the rank holding the pair), the
             # outputs kept and equal to the serial run's.
@@ -94,12 +115,15 @@ def main():
         # Refusals (on 2 ranks only: the same code on any count): exit 2 with rank 0's message
         # (once), nothing written. The halo is 10.4 dx: subdomains of 10 dx (20^2 on 2 ranks) are
         # too thin, and only 1 rank fits.
+        # (The wide halo's width: the narrow one, 4 dx, fits there.) A bad FVPM_HALO: exit 2.
         refusals = [] if np_ != "2" else [
             ("thin subdomains", [*mpi, "run", case, "--set", "discretisation.nx=20", "--out", "thin.h5",
-                                 "--quiet"], "thinner than the halo width 0.52; 1 ranks fit"),
+                                 "--quiet"], "thinner than the halo width 0.52; 1 ranks fit", "wide"),
+            ("a bad FVPM_HALO", [*mpi, "run", case, "--set", "discretisation.nx=20", "--out", "bad.h5",
+                                 "--quiet"], "FVPM_HALO: 'thin' is not a halo (wide or narrow)", "thin"),
         ]
-        for what, cmd, expect in refusals:
-            rc, out = run(cmd, tmp)
+        for what, cmd, expect, halo in refusals:
+            rc, out = run(cmd, tmp, halo)
             name = cmd[cmd.index("--out") + 1]
             if rc != 2 or out.count("fvpm: error:") != 1 or expect not in out or (Path(tmp) / name).exists():
                 failures.append(f"refusal of {what}: exit {rc}, expected 2 with one message containing "
