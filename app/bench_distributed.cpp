@@ -35,7 +35,7 @@ constexpr int kWarmUpSteps = 2;  // as the serial bench: neighbour lists and cac
 using Clock = std::chrono::steady_clock;
 
 // What one rank measured over the timed steps (gathered to rank 0).
-enum Field { kOwned, kGhosts, kCompute, kHalo, kRebuild, kWall, kFields };
+enum Field { kOwned, kGhosts, kCompute, kHalo, kRebuild, kWall, kOneSided, kTransport, kFields };
 
 struct Spread {
   double max = 0.0, mean = 0.0;
@@ -109,7 +109,8 @@ int bench_size(int n, int steps, const std::string& correction, const std::strin
   const double compute = (t1.geometry + t1.correction + t1.fluxes + t1.update) -
                          (t0.geometry + t0.correction + t0.fluxes + t0.update);
   const double mine[kFields] = {double(s.owned()), double(s.ghosts()), compute, t1.halo - t0.halo,
-                                t1.rebuild - t0.rebuild, wall};
+                                t1.rebuild - t0.rebuild, wall, t1.halo_one_sided - t0.halo_one_sided,
+                                t1.halo_transport - t0.halo_transport};
   const std::vector<double> all = comm.gather(mine);
   if (!root) return kExitOk;
   const int R = comm.size();
@@ -125,6 +126,12 @@ int bench_size(int n, int steps, const std::string& correction, const std::strin
   std::printf("  compute s/step: max %.4e, mean %.4e (geometry, correction, fluxes, update)\n", cpu.max, cpu.mean);
   std::printf("  halo exchange s/step: max %.4e, mean %.4e (%s halo)\n", halo.max, halo.mean,
               mode == HaloMode::narrow ? "narrow" : "wide");
+  if (mode == HaloMode::narrow) {
+    const Spread a = spread(all, kOneSided, per_step), tr = spread(all, kTransport, per_step);
+    std::printf("  of which A_ji exchange s/step: max %.4e, mean %.4e; xdot + gradients: max %.4e, mean %.4e "
+                "(the rest: the state)\n",
+                a.max, a.mean, tr.max, tr.mean);
+  }
   std::printf("  rebuild s/step: max %.4e, mean %.4e (%ld halo rebuilds in the timed steps)\n", rebuild.max,
               rebuild.mean, s.halo_rebuilds() - rebuilds0);
   return kExitOk;

@@ -71,6 +71,9 @@ struct Timers {
   // Distributed runs only: halo exchanges with the layout of the local set, and halo rebuilds
   // (displacement check, migration, halo lists, layout).
   double halo = 0.0, rebuild = 0.0;
+  // The narrow halo's two extra exchanges (parts of `halo`, which also holds the state exchange):
+  // the ghosts' A_ji after the geometry, their xdot and gradients after the gradient phase.
+  double halo_one_sided = 0.0, halo_transport = 0.0;
 };
 
 class Solver {

@@ -195,6 +195,7 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
     t0 = Clock::now();
     d.narrow->exchange_one_sided(*d.geom, d.dd.halo(), *d.comm);
     timers_.halo += seconds_since(t0);
+    timers_.halo_one_sided += seconds_since(t0);
   } else {
     d.geom->compute(s.x, d.local, 2.0 * h_, false);
     timers_.geometry += seconds_since(t0);
@@ -289,6 +290,7 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
     d.narrow->exchange_transport(d.xdot, d.flux, d.dd.halo(), *d.comm);
     const double exchange = seconds_since(t1);
     timers_.halo += exchange;
+    timers_.halo_transport += exchange;
     timers_.fluxes -= exchange;
     if (rates) d.flux.evaluate_rates(fin, *rates);
   } else if (rates) {
