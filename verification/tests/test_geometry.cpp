@@ -1235,3 +1235,46 @@ TEST(GeometryThreads, BitIdenticalForOneAndTwoThreads) {
 }
 
 }  // namespace
+
+// Geometry::compute_active (the narrow halo of a distributed run): an active particle's A_ij of
+// every entry, its wall entries and free-surface vector are compute()'s bit for bit, whatever the
+// other particles are; an inactive particle's entries (and their A_ji slots) are zero until
+// set_one_sided() supplies them, after which every Gamma of an active particle is compute()'s.
+TEST(GeometryActive, ActiveParticlesEqualTheFullComputeExactly) {
+  const int n = 16;
+  const double dx = 1.0 / n;
+  const Points x = jittered(lattice(n, n, dx), 0.2 * dx, 240);
+  const Domain d = closed_box(1, 1);
+  Geometry full, part;
+  full.compute(x, d, 1.6 * dx, false);
+  std::vector<char> active(n * n, 0);
+  for (int i = 0; i < n * n; ++i) active[i] = x(0, i) < 0.5;  // the left half
+  part.compute_active(x, d, 1.6 * dx, active);
+  const fvpm::NeighbourList& nl = full.neighbours();
+  ASSERT_EQ(part.neighbours().j, nl.j);
+  int inactive_entries = 0;
+  for (int i = 0; i < n * n; ++i) {
+    if (active[i]) {
+      EXPECT_EQ(part.free_surface_vector(i), full.free_surface_vector(i));
+      ASSERT_EQ(part.wall_entries(i).size(), full.wall_entries(i).size());
+      for (std::size_t w = 0; w < part.wall_entries(i).size(); ++w)
+        EXPECT_EQ(part.wall_entries(i)[w].beta, full.wall_entries(i)[w].beta);
+    } else {
+      EXPECT_TRUE(part.wall_entries(i).empty());
+    }
+    for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
+      if (active[i]) {
+        ASSERT_EQ(part.one_sided(k), full.one_sided(k)) << i << " " << k;
+      } else {
+        ASSERT_EQ(part.one_sided(k), Vec2::Zero());
+        ++inactive_entries;
+        if (active[nl.j[k]]) part.set_one_sided(k, full.one_sided(k));  // as the owner would send it
+      }
+    }
+  }
+  EXPECT_GT(inactive_entries, 0);
+  for (int i = 0; i < n * n; ++i) {
+    if (!active[i]) continue;
+    for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) ASSERT_EQ(part.gamma(k), full.gamma(k)) << i << " " << k;
+  }
+}
