@@ -12,7 +12,6 @@ namespace fvpm {
 namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-constexpr int kRecord = 4;     // id_j, id_k (bit-cast), A_jk (2)
 constexpr int kTransport = 8;  // xdot (2), grad rho (2), grad u (4, column major)
 }  // namespace
 
@@ -46,70 +45,82 @@ void NarrowHalo::layout(const std::vector<int>& source, const std::vector<std::i
     if (r != me) partners_.push_back(r);
   std::sort(partners_.begin(), partners_.end());
   partners_.erase(std::unique(partners_.begin(), partners_.end()), partners_.end());
+  ghost_slots_.assign(partners_.size(), {});
+  for (int k = 0; k < N; ++k)
+    if (!active_[k]) {
+      const auto p = std::lower_bound(partners_.begin(), partners_.end(), rank_[k]) - partners_.begin();
+      ghost_slots_[static_cast<std::size_t>(p)].push_back(k);
+    }
   send_.assign(partners_.size(), {});
   recv_.assign(partners_.size(), {});
 }
 
-// Both ranks of a pair (j owned by s, k owned by r) enumerate it in the same order: j ascending
-// by slot (= id), then j's entries k ascending (= id). Sender s walks its owned j and their
-// entries to ghosts from r; receiver r walks its ghosts from s and their entries to owned k.
-// Each message starts with its record count.
+// Both ranks of a pair (j owned by rank s, k owned by rank r, within 2R) enumerate it in one order:
+// k ascending by id, then j ascending, i.e. the order of the entries k -> j in the neighbour list's
+// CSR. Sender s walks its ghosts k from r (ascending) and their entries to owned j: the value is
+// other_side(e) = A_jk from its sweep of j. Receiver r walks its ghosts j from s, collects the
+// reverse entries (k -> j, in its owned k's lists) of their entries to owned k, and sorts them: the
+// CSR order again. Both loops visit only ghosts' entries. A message is the record count, a checksum
+// of the pairs' ids (a mismatch of the ranks' pair sets throws) and A_jk per record.
+namespace {
+std::uint64_t pair_hash(std::int64_t a, std::int64_t b) {
+  std::uint64_t h = static_cast<std::uint64_t>(a) * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(b);
+  return h * 0xBF58476D1CE4E5B9ull;
+}
+}  // namespace
+
 void NarrowHalo::exchange_one_sided(Geometry& g, const parallel::Halo& halo, parallel::Communicator& comm) {
   (void)halo;
   const auto t0 = Clock::now();
   const NeighbourList& nl = g.neighbours();
-  const int N = static_cast<int>(source_.size());
   const std::size_t P = partners_.size();
-  auto partner = [&](int rank) {
-    return static_cast<std::size_t>(std::lower_bound(partners_.begin(), partners_.end(), rank) - partners_.begin());
-  };
-  std::vector<long long> expected(P, 0);
-  for (std::size_t p = 0; p < P; ++p) send_[p].assign(1, 0.0);
-  for (int j = 0; j < N; ++j) {
-    if (active_[j]) {
-      for (int k = nl.start[j]; k < nl.start[j + 1]; ++k) {
-        const int o = nl.j[k];
-        if (active_[o]) continue;
-        std::vector<double>& b = send_[partner(rank_[o])];
-        const Vec2& a = g.one_sided(k);
-        b.insert(b.end(), {std::bit_cast<double>(id_[j]), std::bit_cast<double>(id_[o]), a.x(), a.y()});
-      }
-    } else {
-      const std::size_t p = partner(rank_[j]);
-      for (int k = nl.start[j]; k < nl.start[j + 1]; ++k) expected[p] += active_[nl.j[k]];
-    }
-  }
   std::vector<parallel::Outgoing> out(P);
   std::vector<parallel::Incoming> in(P);
+  if (pending_.size() < P) pending_.resize(P);
   for (std::size_t p = 0; p < P; ++p) {
-    send_[p][0] = double((send_[p].size() - 1) / kRecord);
-    out[p] = {partners_[p], send_[p].data(), send_[p].size() * sizeof(double)};
-    recv_[p].assign(1 + static_cast<std::size_t>(expected[p]) * kRecord, 0.0);
+    std::vector<double>& b = send_[p];
+    b.assign(2, 0.0);
+    std::uint64_t hash = 0;
+    for (int k : ghost_slots_[p])
+      for (int e = nl.start[k]; e < nl.start[k + 1]; ++e) {
+        const int j = nl.j[e];
+        if (!active_[j]) continue;
+        const Vec2& a = g.other_side(e);
+        b.push_back(a.x());
+        b.push_back(a.y());
+        hash += pair_hash(id_[j], id_[k]);
+      }
+    b[0] = double((b.size() - 2) / 2);
+    b[1] = std::bit_cast<double>(hash);
+    out[p] = {partners_[p], b.data(), b.size() * sizeof(double)};
+    // The receiving side: the entries k -> j (k owned here, j a ghost from this partner).
+    std::vector<int>& r = pending_[p];
+    r.clear();
+    for (int j : ghost_slots_[p])
+      for (int e = nl.start[j]; e < nl.start[j + 1]; ++e)
+        if (active_[nl.j[e]]) r.push_back(nl.rev[e]);
+    std::sort(r.begin(), r.end());
+    recv_[p].assign(2 + 2 * r.size(), 0.0);
     in[p] = {partners_[p], recv_[p].data(), recv_[p].size() * sizeof(double)};
   }
   comm.exchange(out, in);
-  std::vector<std::size_t> next(P, 1);
-  for (std::size_t p = 0; p < P; ++p)
-    if (recv_[p][0] != double(expected[p]))
+  for (std::size_t p = 0; p < P; ++p) {
+    const std::vector<int>& r = pending_[p];
+    const double* v = recv_[p].data();
+    if (v[0] != double(r.size()))
       throw std::logic_error(fmt::format("narrow halo: rank {} sent {} A_ji records, rank {} expected {}", partners_[p],
-                                         recv_[p][0], me_, expected[p]));
-  for (int j = 0; j < N; ++j) {
-    if (active_[j]) continue;
-    const std::size_t p = partner(rank_[j]);
-    for (int k = nl.start[j]; k < nl.start[j + 1]; ++k) {
-      const int o = nl.j[k];
-      if (!active_[o]) continue;
-      const double* r = recv_[p].data() + next[p];
-      next[p] += kRecord;
-      if (std::bit_cast<std::int64_t>(r[0]) != id_[j] || std::bit_cast<std::int64_t>(r[1]) != id_[o])
-        throw std::logic_error(fmt::format("narrow halo: rank {} got the A_ji record of the pair ({}, {}) for ({}, {})",
-                                           me_, std::bit_cast<std::int64_t>(r[0]), std::bit_cast<std::int64_t>(r[1]),
-                                           id_[j], id_[o]));
-      g.set_one_sided(k, Vec2(r[2], r[3]));
+                                         v[0], me_, r.size()));
+    std::uint64_t hash = 0;
+    for (std::size_t m = 0; m < r.size(); ++m) {
+      const int e = nl.rev[r[m]];  // the ghost j's entry j -> k
+      g.set_one_sided(e, Vec2(v[2 + 2 * m], v[3 + 2 * m]));
+      hash += pair_hash(id_[nl.j[r[m]]], id_[nl.j[e]]);
     }
+    if (std::bit_cast<std::uint64_t>(v[1]) != hash)
+      throw std::logic_error(fmt::format("narrow halo: the A_ji pairs of rank {} and rank {} differ", partners_[p], me_));
+    times_.records += static_cast<long long>(r.size());
   }
   times_.one_sided += seconds_since(t0);
-  for (std::size_t p = 0; p < P; ++p) times_.records += expected[p];
 }
 
 void NarrowHalo::exchange_transport(Points& xdot, FluxEvaluator& flux, parallel::Halo& halo,

@@ -5,7 +5,8 @@
 // that only j's owner can compute is exchanged each stage:
 //  1. after the geometry: A_jk of every pair of a ghost j and an owned particle k (j's arc sweep;
 //     it enters Gamma_kj = A_kj - A_jk, the surface test, the gradients and the GCL), sent by j's
-//     owner as records (id_j, id_k, A_jk) in the order both ranks enumerate the pair;
+//     owner as 2 doubles per pair in the order both ranks enumerate the pairs (with a count and a
+//     checksum of the pairs' ids);
 //  2. after the correction and the gradient phase: j's transport velocity xdot_j (after the
 //     wall-ward cut), grad rho_j and grad u_j (MUSCL reconstruction and the viscous face gradient),
 //     8 doubles per ghost through the halo's send lists.
@@ -55,6 +56,8 @@ class NarrowHalo {
   std::vector<std::int64_t> id_;       // id of every slot
   std::vector<int> owned_slot_;        // slot of owned index o
   std::vector<int> partners_;          // ranks (not this one) exchanged with, ascending
+  std::vector<std::vector<int>> ghost_slots_;  // per partner: the slots of its ghosts, ascending
+  std::vector<std::vector<int>> pending_;      // per partner: the entries k -> j to receive, in order
   int me_ = 0;
   std::vector<std::vector<double>> send_, recv_;
   std::vector<double> own_buf_, ghost_buf_;  // kTransport doubles per owned particle / ghost
