@@ -60,9 +60,9 @@ def main():
         rc, out = run([BINARY, "run", case, *TG, "--out", "serial.h5", "--quiet"], tmp)
         if rc != 0:
             failures.append(f"serial run: exit {rc}\n{out}")
-        rc, out = run([*mpi, "run", case, *TG, "--out", "mpi.h5", "--quiet"], tmp)
-        if rc != 0:
-            failures.append(f"mpirun -np {np_}: exit {rc}\n{out}")
+        rc, out = run([*mpi, "run", case, *TG, "--out", "mpi.h5"], tmp)
+        if rc != 0 or "fvpm: narrow halo" not in out:
+            failures.append(f"mpirun -np {np_}: exit {rc}, or the summary does not name the narrow halo\n{out}")
         if not failures:
             rc, out = run(["/usr/bin/python3", str(COMPARE), "serial.h5", "mpi.h5",
                            "--period", "1", "--tol", "1e-12", "--momentum"], tmp)
@@ -88,10 +88,18 @@ def main():
                               "discretisation.nx=50", "--set", "time.end=0.05", "--set", "time.output_interval=0.025",
                               "--quiet"]
             failures += serial_against_mpi("complex cavity", complex_cavity, mpi, np_, tmp, expect_halo="narrow")
-        else:
-            # The wide halo through fvpm run (FVPM_HALO=wide): Taylor-Green as above, bit for bit.
-            failures += serial_against_mpi("wide halo", [case, *TG, "--quiet"], mpi, np_, tmp, halo="wide",
-                                           expect_halo="wide")
+        elif not failures:
+            # The wide halo through fvpm run (FVPM_HALO=wide): Taylor-Green as above, against the
+            # serial file above, bit for bit; the summary names the halo.
+            rc, out = run([*mpi, "run", case, *TG, "--out", "wide.h5"], tmp, "wide")
+            if rc != 0 or "fvpm: wide halo" not in out:
+                failures.append(f"FVPM_HALO=wide: exit {rc}, or the summary does not name the wide halo\n{out}")
+            else:
+                rc, out = run(["/usr/bin/python3", str(COMPARE), "serial.h5", "wide.h5",
+                               "--period", "1", "--tol", "1e-12", "--momentum"], tmp)
+                print(out)
+                if rc != 0:
+                    failures.append(f"wide halo: {np_} ranks differ from the serial run")
             # A breakdown (the smallest spacing of the jittered start, 0.604 dx, below the stop): exit 3
             # on every rank at step 0 with the serial message (from the rank holding the pair), the
             # outputs kept and equal to the serial run's.
