@@ -69,8 +69,7 @@ std::uint64_t pair_hash(std::int64_t a, std::int64_t b) {
 }
 }  // namespace
 
-void NarrowHalo::exchange_one_sided(Geometry& g, const parallel::Halo& halo, parallel::Communicator& comm) {
-  (void)halo;
+void NarrowHalo::exchange_one_sided(Geometry& g, parallel::Communicator& comm) {
   const auto t0 = Clock::now();
   const NeighbourList& nl = g.neighbours();
   const std::size_t P = partners_.size();

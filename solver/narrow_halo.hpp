@@ -42,7 +42,7 @@ class NarrowHalo {
 
   // Collective: the ghosts' A_jk towards this rank's owned particles, into g (computed with
   // compute_active(active())). Throws std::logic_error if the pairs the ranks enumerate differ.
-  void exchange_one_sided(Geometry& g, const parallel::Halo& halo, parallel::Communicator& comm);
+  void exchange_one_sided(Geometry& g, parallel::Communicator& comm);
   // Collective: xdot, grad rho and grad u of the ghosts from their owners (after the gradient
   // phase of `flux`), into the slots of xdot and of the flux evaluator's gradients.
   void exchange_transport(Points& xdot, FluxEvaluator& flux, parallel::Halo& halo, parallel::Communicator& comm);

@@ -84,8 +84,8 @@ class Solver {
   // Distributed run over the ranks of comm (docs/parallel.md; solver_distributed.cpp), called once
   // by every rank right after construction (each rank built the same replicated initial state).
   // From then on step() advances only this rank's particles (owned + ghosts within halo_width of
-  // its subdomain, a wide halo: the serial kernels run unchanged on them with a non-periodic local
-  // domain), the time step and health checks are global, and refresh() gathers the state to rank 0,
+  // its subdomain; the wide halo: the serial kernels run unchanged on them; the narrow one: on the
+  // owned particles only, with the ghosts' dependencies exchanged), the time step and health checks are global, and refresh() gathers the state to rank 0,
   // which refreshes it serially: after a refresh, rank 0's accessors show the whole run exactly as
   // a serial solver would (state in id order), the other ranks' only time, steps and last dt.
   // Every step() and refresh() is then collective. Throws std::invalid_argument for a case with

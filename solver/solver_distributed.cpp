@@ -10,6 +10,9 @@
 // migration and halo rebuild when particles have moved far enough (rebuild_if_due). The time
 // step, the health checks and the diagnostics the step uses are global reductions; refresh()
 // gathers the state to rank 0 and refreshes it there serially.
+// With HaloMode::narrow (solver/narrow_halo.hpp) the halo is 2R + skin, the geometry's sweeps and
+// the gradients and fluxes run on the owned particles only, and the ghosts' A_ji, transport velocity
+// and gradients are exchanged within the stage (the hooks in evaluate_local).
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -193,7 +196,7 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
     d.geom->compute_active(s.x, d.local, 2.0 * h_, d.narrow->active());
     timers_.geometry += seconds_since(t0);
     t0 = Clock::now();
-    d.narrow->exchange_one_sided(*d.geom, d.dd.halo(), *d.comm);
+    d.narrow->exchange_one_sided(*d.geom, *d.comm);
     timers_.halo += seconds_since(t0);
     timers_.halo_one_sided += seconds_since(t0);
   } else {
