@@ -6,6 +6,7 @@
 #include <string>
 
 #include "app/run.hpp"
+#include "solver/solver.hpp"
 
 namespace fvpm {
 
@@ -29,6 +30,13 @@ int run_distributed(const RunCommand& cmd, int ranks);
 // parts: the layout depends only on the positions); rank 0 holds the lock and writes. Refusals
 // (resume_command's, and a rank count check_ranks rejects) exit 2 on every rank with rank 0's message.
 int resume_distributed(const ResumeCommand& cmd, int ranks);
+
+// The halo `fvpm run` uses on several ranks (docs/parallel.md, "The halo choice"): the narrow one
+// for a case without a free surface, the wide one for a free surface (the narrow halo does not
+// classify free surfaces). $FVPM_HALO = wide or narrow overrides the default; narrow still falls
+// back to wide for a free surface. halo_env_error(): why $FVPM_HALO is invalid ("" if it is not).
+HaloMode run_halo_mode(const Solver& s);
+std::string halo_env_error();
 // Any other command under mpirun with more than one rank (export, study, bench): exit 2.
 int refuse_under_mpirun(const std::string& command, int ranks);
 

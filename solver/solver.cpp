@@ -243,7 +243,7 @@ Health Solver::step(double dt_max) {
     ++reused_first_stages_;
     const auto t0 = Clock::now();
     FluxInput fin{geom_, domain_, prim_, state_.x, xdot_, state_.volume, walls_, eos_, mu_, dx_, t_, case_->body_force(t_)};
-    flux_.evaluate_after_gradients(fin, k1_);
+    flux_.evaluate_rates(fin, k1_);
     diag_.guard_activations += first_stage_guards_;
     timers_.fluxes += seconds_since(t0);
   } else {

@@ -61,11 +61,19 @@ struct RestartPoint {
   std::vector<VoidEvent> void_events;
 };
 
+// The halo of a distributed run (docs/parallel.md): wide, (3 + skin) 2R, every kernel run
+// redundantly on the ghosts, one exchange per stage; narrow, (1 + skin) 2R, the kernels on the owned
+// particles only and three exchanges per stage (solver/narrow_halo.hpp; not for free surfaces).
+enum class HaloMode { wide, narrow };
+
 struct Timers {
   double geometry = 0.0, correction = 0.0, fluxes = 0.0, update = 0.0;
   // Distributed runs only: halo exchanges with the layout of the local set, and halo rebuilds
   // (displacement check, migration, halo lists, layout).
   double halo = 0.0, rebuild = 0.0;
+  // The narrow halo's two extra exchanges (parts of `halo`, which also holds the state exchange):
+  // the ghosts' A_ji after the geometry, their xdot and gradients after the gradient phase.
+  double halo_one_sided = 0.0, halo_transport = 0.0;
 };
 
 class Solver {
@@ -76,18 +84,24 @@ class Solver {
   // Distributed run over the ranks of comm (docs/parallel.md; solver_distributed.cpp), called once
   // by every rank right after construction (each rank built the same replicated initial state).
   // From then on step() advances only this rank's particles (owned + ghosts within halo_width of
-  // its subdomain, a wide halo: the serial kernels run unchanged on them with a non-periodic local
-  // domain), the time step and health checks are global, and refresh() gathers the state to rank 0,
+  // its subdomain; the wide halo: the serial kernels run unchanged on them; the narrow one: on the
+  // owned particles only, with the ghosts' dependencies exchanged), the time step and health checks are global, and refresh() gathers the state to rank 0,
   // which refreshes it serially: after a refresh, rank 0's accessors show the whole run exactly as
   // a serial solver would (state in id order), the other ranks' only time, steps and last dt.
   // Every step() and refresh() is then collective. May follow steps or restore() (fvpm resume on
   // any rank count); throws std::invalid_argument when already distributed or when the particles
   // are not in id order. restore() is refused after it.
-  void distribute(parallel::Communicator& comm, double halo_width);
+  // HaloMode::narrow: the narrow halo (halo_width(HaloMode::narrow) at least); throws
+  // std::invalid_argument for a case with a free surface (narrow_halo_possible()).
+  void distribute(parallel::Communicator& comm, double halo_width, HaloMode mode = HaloMode::wide);
   bool distributed() const { return dist_ != nullptr; }
   // The halo width the distributed step needs: every dependency of an owned particle's rates lies
-  // within 3 x 2R (docs/parallel.md), plus kHaloSkin x 2R for the motion between halo rebuilds.
-  double halo_width() const;
+  // within 3 x 2R (docs/parallel.md), plus kHaloSkin x 2R for the motion between halo rebuilds;
+  // with the narrow halo, 1 x 2R plus the skin.
+  double halo_width(HaloMode mode = HaloMode::wide) const;
+  HaloMode halo_mode() const;
+  // The narrow halo needs no surface classification beyond 2R: cases without a free surface.
+  bool narrow_halo_possible() const { return !free_surface_; }
   static constexpr double kHaloSkin = 0.25;
   // Distributed: halo rebuilds (migrations) so far, and the particles of this rank's local set
   // that it does not own (each once: periodic images of a particle are one ghost).
