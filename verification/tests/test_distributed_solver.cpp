@@ -40,6 +40,16 @@ void advance(Solver& s, int steps) {
   }
 }
 
+// Time, correction-speed bound and every state array equal, bit for bit.
+void expect_same_state(const Solver& s, const Solver& a) {
+  EXPECT_EQ(s.time(), a.time());
+  EXPECT_EQ(s.correction_speed_bound(), a.correction_speed_bound());
+  EXPECT_TRUE(s.state().x == a.state().x);
+  EXPECT_TRUE(s.state().mass == a.state().mass);
+  EXPECT_TRUE(s.state().momentum == a.state().momentum);
+  EXPECT_TRUE(s.state().volume == a.state().volume);
+}
+
 }  // namespace
 
 // rebuilds: whether the particles move far enough in `steps` to rebuild the halo at least once.
@@ -60,12 +70,7 @@ void expect_distributed_equals_serial(const std::function<Simulation()>& load, i
     EXPECT_GT(s.halo_rebuilds(), 1);
   }
   const Solver& a = *serial.solver;
-  EXPECT_EQ(s.time(), a.time());
-  EXPECT_EQ(s.correction_speed_bound(), a.correction_speed_bound());
-  EXPECT_TRUE(s.state().x == a.state().x);
-  EXPECT_TRUE(s.state().mass == a.state().mass);
-  EXPECT_TRUE(s.state().momentum == a.state().momentum);
-  EXPECT_TRUE(s.state().volume == a.state().volume);
+  expect_same_state(s, a);
   EXPECT_TRUE(s.primitives().p == a.primitives().p);
   EXPECT_TRUE(s.transport_velocity() == a.transport_velocity());
   EXPECT_TRUE(s.correction() == a.correction());
@@ -140,11 +145,6 @@ TEST(DistributedSolver, ARestoredRunDistributesAndContinuesExactly) {
   advance(s, 10);
   const Solver& a = *serial.solver;
   EXPECT_EQ(s.steps(), a.steps());
-  EXPECT_EQ(s.time(), a.time());
-  EXPECT_EQ(s.correction_speed_bound(), a.correction_speed_bound());
-  EXPECT_TRUE(s.state().x == a.state().x);
-  EXPECT_TRUE(s.state().mass == a.state().mass);
-  EXPECT_TRUE(s.state().momentum == a.state().momentum);
-  EXPECT_TRUE(s.state().volume == a.state().volume);
+  expect_same_state(s, a);
   EXPECT_TRUE(s.correction() == a.correction());
 }
