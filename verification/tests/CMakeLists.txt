@@ -46,6 +46,7 @@ set_tests_properties(study_failed_run_is_a_row PROPERTIES LABELS verification TI
 
 foreach(study taylor_green_convergence taylor_green_methods lid_driven_cavity_methods oscillating_tank_methods
               dam_break dam_break_resolution lid_driven_cavity_methods_100 lid_driven_cavity_complex_methods lid_driven_cavity_steady
+              lid_driven_cavity_complex_resolution lid_driven_cavity_complex_long
               taylor_green_convergence_mach_scaled lid_driven_cavity_re100_convergence)
   add_test(NAME study_${study}
            COMMAND $<TARGET_FILE:fvpm> study ${CMAKE_SOURCE_DIR}/verification/studies/${study}.toml

@@ -81,6 +81,7 @@ COARSE_NX = {
 # taylor_green_convergence_mach_scaled: its dry run loads four 400^2 cases (25 s, near TIMEOUT), so no
 # mutants; its reduced variant has the same tables ([linked] included) and is fuzzed.
 SLOW_STUDIES = {"taylor_green_convergence": 1, "lid_driven_cavity_complex_methods": 3,
+                "lid_driven_cavity_complex_resolution": 3, "lid_driven_cavity_complex_long": 3,
                 "lid_driven_cavity_methods_100": 3, "taylor_green_methods": 3,
                 "taylor_green_convergence_mach_scaled": 0}
 
