@@ -9,6 +9,8 @@
 
 #include <cmath>
 
+#include "solver/double2.hpp"
+
 namespace fvpm {
 
 struct Tait {
@@ -19,8 +21,9 @@ struct Tait {
 
   double B() const { return rho0 * c0 * c0 / gamma; }
 
-  static double ipow(double x, int n) {
-    double r = 1.0;
+  template <class T>
+  static T ipow(T x, int n) {
+    T r = 1.0;
     for (; n > 0; n >>= 1, x *= x)
       if (n & 1) r *= x;
     return r;
@@ -31,20 +34,22 @@ struct Tait {
   double density(double p) const { return rho0 * std::pow(1.0 + (p - p_background) / B(), 1.0 / gamma); }
 };
 
-// The Tait law prepared for a loop over many densities (pair fluxes, primitives).
+// The Tait law prepared for a loop over many densities (pair fluxes, primitives); state() also for
+// two densities at a time (Double2, the same operations per lane).
 class TaitEval {
  public:
   explicit TaitEval(const Tait& t)
       : inv_rho0_(1.0 / t.rho0), B_(t.B()), c0_(t.c0), p_bg_(t.p_background), gamma_(t.gamma) {}
-  void state(double rho, double& p, double& c) const {
-    const double x = rho * inv_rho0_;
+  template <class T>
+  void state(T rho, T& p, T& c) const {
+    const T x = rho * inv_rho0_;
     if (gamma_ == 7) {
-      const double x3 = x * x * x;
+      const T x3 = x * x * x;
       p = p_bg_ + B_ * (x3 * x3 * x - 1.0);
       c = c0_ * x3;
     } else {
       p = p_bg_ + B_ * (Tait::ipow(x, gamma_) - 1.0);
-      c = c0_ * std::sqrt(Tait::ipow(x, gamma_ - 1));
+      c = c0_ * sqrt_of(Tait::ipow(x, gamma_ - 1));
     }
   }
 

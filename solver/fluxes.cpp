@@ -3,26 +3,33 @@
 #include <algorithm>
 #include <cmath>
 #include <Eigen/Dense>
+#include <type_traits>
+
+#include "solver/double2.hpp"
 
 namespace fvpm {
 
 namespace {
 
-// Limited increment for the half-step extrapolation: a = slope along x_ij, b = phi_j - phi_i.
+// Limited increment for the half-step extrapolation: a = slope along x_ij, b = phi_j - phi_i; for
+// one pair (double) or two (Double2), written with selects, not branches (the sign tests are
+// unpredictable).
 struct Unlimited {
-  double operator()(double a, double) const { return a; }
+  template <class T>
+  T operator()(T a, T) const { return a; }
 };
-struct Minmod {  // written for selects, not branches: the sign test is unpredictable
-  double operator()(double a, double b) const {
-    const double m = std::min(std::abs(a), std::abs(b));
-    return a * b > 0.0 ? std::copysign(m, a) : 0.0;
+struct Minmod {
+  template <class T>
+  T operator()(T a, T b) const {
+    const T m = min_of(abs_of(a), abs_of(b));
+    return select(a * b > 0.0, copysign_of(m, a), T(0.0));
   }
 };
 struct VanAlbada {
-  double operator()(double a, double b) const {
-    const double ab = a * b;
-    if (ab <= 0.0) return 0.0;
-    return ab * (a + b) / (a * a + b * b);
+  template <class T>
+  T operator()(T a, T b) const {
+    const T ab = a * b;
+    return select(ab <= 0.0, T(0.0), ab * (a + b) / (a * a + b * b));
   }
 };
 struct FirstOrder {};
@@ -208,40 +215,168 @@ void FluxEvaluator::gather(const FluxInput& in, Rates& out) const {
   }
 }
 
-// Written on plain doubles instead of Eigen's 2-vectors: Eigen packs and unpacks SSE registers
-// for every small product here (about half of the instructions of this loop). Every value is
-// formed with the same operations in the same order as the vector expressions in the comments,
-// so the results are the same to the bit.
+namespace {
+
+// The pair flux, two pairs (two lanes of SSE2 registers) at a time. A pair's flux is one long
+// dependency chain (two square roots, three divisions, the limiters), so one pair at a time left
+// the divider and the other units idle; two independent pairs share every packed operation. Each
+// lane goes through the same IEEE operations in the same order as the scalar code of one pair
+// (solver/double2.hpp), so the results are the same to the bit. Written on plain arrays: Eigen
+// packs and unpacks registers for every small product of 2-vectors here.
+template <class Limit>
+struct PairKernel {
+  using D = Double2;
+  // Particle i's side, the same for all of its pairs.
+  struct Own {
+    D xd0, xd1, rho, u0, u1, gr0, gr1, g00, g10, g01, g11;
+  };
+
+  const int* __restrict jj;
+  const int* __restrict rev;
+  const double* __restrict xij;  // (x, y) per entry
+  const double* __restrict Aij;
+  const double* __restrict Aji;
+  const double* __restrict rho;
+  const double* __restrict u;     // (x, y) per particle
+  const double* __restrict xd;
+  const double* __restrict grho;  // (x, y) per particle
+  const double* __restrict gu;    // column-major 2x2 per particle: (0,0), (1,0), (0,1), (1,1)
+  double* __restrict fmass;
+  double* __restrict fmom;
+  TaitEval eos;  // a copy: the stores into the flux arrays cannot alias it
+  Limit limit;
+  bool low, viscous;
+  double eta, mu, two_thirds_mu;
+
+  Own own(int i) const {
+    const double* G = gu + 4 * i;
+    return {xd[2 * i], xd[2 * i + 1], rho[i], u[2 * i], u[2 * i + 1], grho[2 * i], grho[2 * i + 1],
+            G[0], G[1], G[2], G[3]};
+  }
+
+  // The pairs of entries ka and kb of particle i (and their reverse entries, which get the
+  // negative); kb's lane is stored only if store_b (kb = ka for the last pair of an odd count).
+  void two(const Own& o, int ka, int kb, bool store_b) const {
+    const int ja = jj[ka], jb = jj[kb];
+    D a0, a1, b0, b1, x0, x1;
+    D::gather_xy(Aij + 2 * ka, Aij + 2 * kb, a0, a1);
+    D::gather_xy(Aji + 2 * ka, Aji + 2 * kb, b0, b1);
+    D::gather_xy(xij + 2 * ka, xij + 2 * kb, x0, x1);
+    const D G0 = a0 - b0, G1 = a1 - b1;  // Gamma = A_ij - A_ji
+    const D area = sqrt_of(G0 * G0 + G1 * G1);
+    const D inv_area = D(1.0) / area;  // not used where area = 0
+    const D n0 = G0 * inv_area, n1 = G1 * inv_area;
+    D xdj0, xdj1, uj0, uj1, gj00, gj10, gj01, gj11;
+    D::gather_xy(xd + 2 * ja, xd + 2 * jb, xdj0, xdj1);
+    D::gather_xy(u + 2 * ja, u + 2 * jb, uj0, uj1);
+    D::gather_xy(gu + 4 * ja, gu + 4 * jb, gj00, gj10);
+    D::gather_xy(gu + 4 * ja + 2, gu + 4 * jb + 2, gj01, gj11);
+    const D wA = (a0 * o.xd0 + a1 * o.xd1) - (b0 * xdj0 + b1 * xdj1);  // w |Gamma|
+
+    D rhoL = o.rho, rhoR = D::gather(rho + ja, rho + jb);
+    D uL0 = o.u0, uL1 = o.u1, uR0 = uj0, uR1 = uj1;
+    if constexpr (!std::is_same_v<Limit, FirstOrder>) {
+      D grj0, grj1;
+      D::gather_xy(grho + 2 * ja, grho + 2 * jb, grj0, grj1);
+      const D drho = rhoR - rhoL;
+      rhoL += 0.5 * limit(x0 * o.gr0 + x1 * o.gr1, drho);
+      rhoR -= 0.5 * limit(x0 * grj0 + x1 * grj1, drho);
+      const D du0 = uR0 - uL0, du1 = uR1 - uL1;
+      // s = grad_u x_ij on both sides
+      const D si0 = o.g00 * x0 + o.g01 * x1, si1 = o.g10 * x0 + o.g11 * x1;
+      const D sj0 = gj00 * x0 + gj01 * x1, sj1 = gj10 * x0 + gj11 * x1;
+      uL0 += 0.5 * limit(si0, du0);
+      uR0 -= 0.5 * limit(sj0, du0);
+      uL1 += 0.5 * limit(si1, du1);
+      uR1 -= 0.5 * limit(sj1, du1);
+    }
+    D pL, pR, cL, cR;
+    eos.state(rhoL, pL, cL);
+    eos.state(rhoR, pR, cR);
+    const D rhob = 0.5 * (rhoL + rhoR), cb = 0.5 * (cL + cR);
+    const D q = D(1.0) / (2.0 * rhob * cb * cb);  // one division for 1/(2 rho c) and 1/c^2
+    const D unL = uL0 * n0 + uL1 * n1, unR = uR0 * n0 + uR1 * n1;
+    const D dun = unL - unR;
+    const D un_star = 0.5 * (unL + unR) + (pL - pR) * (q * cb);
+    const D diss = low ? min_of(eta * max_of(dun, D(0.0)), cb) : cb;
+    const D pbar = 0.5 * (pL + pR);
+    const D p_star = pbar + 0.5 * rhob * diss * dun;
+    const D rho_star = rhob + (p_star - pbar) * (2.0 * rhob * q);
+    const D rel = un_star - wA * inv_area;
+    // u* = un* n + the upwind side's tangential velocity
+    const Mask2 up = rel >= 0.0;
+    const D t0 = select(up, uL0 - unL * n0, uR0 - unR * n0);
+    const D t1 = select(up, uL1 - unL * n1, uR1 - unR * n1);
+    const D us0 = un_star * n0 + t0, us1 = un_star * n1 + t1;
+    D fm = rho_star * rel * area;
+    D fp0 = fm * us0 + p_star * G0, fp1 = fm * us1 + p_star * G1;
+    if (viscous) {
+      const D inv_dist = D(1.0) / sqrt_of(x0 * x0 + x1 * x1);
+      const D e0 = x0 * inv_dist, e1 = x1 * inv_dist;
+      // G = (grad_u_i + grad_u_j)/2
+      D g00 = 0.5 * (o.g00 + gj00), g10 = 0.5 * (o.g10 + gj10);
+      D g01 = 0.5 * (o.g01 + gj01), g11 = 0.5 * (o.g11 + gj11);
+      // Divergence from the averaged gradient: the face-normal correction below puts the jump
+      // along e into the diagonal and would create a spurious divergence in a shear flow
+      // (Couette L2 0.0176 instead of 0.0107 at ny = 20, t = 0.2).
+      const D div = g00 + g11;
+      // G += ((u_j - u_i)/|x_ij| - G e) e^T
+      const D c0 = (uj0 - o.u0) * inv_dist - (g00 * e0 + g01 * e1);
+      const D c1 = (uj1 - o.u1) * inv_dist - (g10 * e0 + g11 * e1);
+      g00 += c0 * e0;
+      g01 += c0 * e1;
+      g10 += c1 * e0;
+      g11 += c1 * e1;
+      // tau = mu (G + G^T) - (2/3) mu div I;  fp -= tau Gamma
+      const D md = two_thirds_mu * div;
+      const D t00 = mu * (g00 + g00) - md, t01 = mu * (g01 + g10);
+      const D t10 = mu * (g10 + g01), t11 = mu * (g11 + g11) - md;
+      fp0 -= t00 * G0 + t01 * G1;
+      fp1 -= t10 * G0 + t11 * G1;
+    }
+    // A pair without a face has no flux (+0 on both sides, as its values above are not finite).
+    const Mask2 face = !(area == 0.0);
+    fm = select(face, fm, D(0.0));
+    fp0 = select(face, fp0, D(0.0));
+    fp1 = select(face, fp1, D(0.0));
+    const D nfm = select(face, -fm, D(0.0)), nfp0 = select(face, -fp0, D(0.0)), nfp1 = select(face, -fp1, D(0.0));
+    const int ra = rev[ka];
+    _mm_storel_pd(fmass + ka, fm.v);
+    _mm_storel_pd(fmass + ra, nfm.v);
+    _mm_storeu_pd(fmom + 2 * ka, _mm_unpacklo_pd(fp0.v, fp1.v));
+    _mm_storeu_pd(fmom + 2 * ra, _mm_unpacklo_pd(nfp0.v, nfp1.v));
+    if (store_b) {
+      const int rb = rev[kb];
+      _mm_storeh_pd(fmass + kb, fm.v);
+      _mm_storeh_pd(fmass + rb, nfm.v);
+      _mm_storeu_pd(fmom + 2 * kb, _mm_unpackhi_pd(fp0.v, fp1.v));
+      _mm_storeu_pd(fmom + 2 * rb, _mm_unpackhi_pd(nfp0.v, nfp1.v));
+    }
+  }
+};
+
+}  // namespace
+
 template <class Limit>
 void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
   const Geometry& g = in.geometry;
   const NeighbourList& nl = g.neighbours();
   const int N = g.size();
   const Primitives& pr = in.prim;
-  const TaitEval eos(in.eos);  // a local: the stores into the flux arrays cannot alias it
-  const bool low = opt_.dissipation == Dissipation::low;
-  const double eta = opt_.eta;
-  const bool viscous = opt_.viscous && in.mu > 0.0;
-  const double mu = in.mu;
-  const double two_thirds_mu = (2.0 / 3.0) * mu;
-  const int* __restrict start = nl.start.data();
-  const int* __restrict jj = nl.j.data();
-  const int* __restrict rev = g.reverse().data();
-  const double* __restrict xij = nl.xij.data()->data();    // (x, y) per entry
-  const double* __restrict Aij = g.one_sided().data()->data();
-  const double* __restrict Aji = g.other_sides().data()->data();
-  const double* __restrict rho = pr.rho.data();
-  const double* __restrict u = pr.u.data();                // (x, y) per particle
-  const double* __restrict xd = in.xdot.data();
-  const double* __restrict grho = grad_rho_.data()->data();  // (x, y) per particle
-  const double* __restrict gu = grad_u_.data()->data();      // column-major 2x2 per particle
-  double* __restrict fmass = fmass_.data();
-  double* __restrict fmom = fmom_.data()->data();
+  const PairKernel<Limit> kernel{nl.j.data(), g.reverse().data(), nl.xij.data()->data(), g.one_sided().data()->data(),
+                                 g.other_sides().data()->data(), pr.rho.data(), pr.u.data(), in.xdot.data(),
+                                 grad_rho_.data()->data(), grad_u_.data()->data(), fmass_.data(),
+                                 fmom_.data()->data(), TaitEval(in.eos), limit,
+                                 opt_.dissipation == Dissipation::low, opt_.viscous && in.mu > 0.0, opt_.eta,
+                                 in.mu, (2.0 / 3.0) * in.mu};
+  const int* start = nl.start.data();
+  const int* jj = nl.j.data();
+  const int* rev = g.reverse().data();
   const char* act = in.active ? in.active->data() : nullptr;
 
 #pragma omp parallel
   {
-    std::vector<double> geo;  // per pair of particle i: |Gamma|, 1/|Gamma|, 1/|x_ij|
+    std::vector<int> ks;  // the pairs of i to compute (a distributed run's narrow halo)
 #pragma omp for schedule(dynamic, 64)
     for (int i = 0; i < N; ++i) {
       // Each pair once, from its lower index: the entries with j > i, a suffix of i's list (sorted
@@ -249,115 +384,27 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
       const int k2 = start[i + 1];
       int k1 = start[i];
       while (k1 < k2 && jj[k1] < i) ++k1;
-      // First the pairs' square roots and divisions, in a loop of independent iterations (they
-      // overlap there, while inside the long dependency chain of a pair's flux they stall it). The
-      // reverse entries lie in other particles' lists: start the loads of their flux slots too, so
-      // that the misses overlap instead of stalling one pair each.
-      if (geo.size() < 3 * static_cast<std::size_t>(k2 - k1)) geo.resize(3 * static_cast<std::size_t>(k2 - k1));
+      // The reverse entries lie in other particles' lists: start the loads of their flux slots,
+      // so that the misses overlap instead of stalling one pair each.
       for (int k = k1; k < k2; ++k) {
-        const int r = rev[k];
-        __builtin_prefetch(&fmom[2 * r], 1);
-        __builtin_prefetch(&fmass[r], 1);
-        const double G0 = Aij[2 * k] - Aji[2 * k], G1 = Aij[2 * k + 1] - Aji[2 * k + 1];
-        const double area = std::sqrt(G0 * G0 + G1 * G1);
-        double* gq = geo.data() + 3 * (k - k1);
-        gq[0] = area;
-        gq[1] = 1.0 / area;  // not used where area = 0
-        if (viscous) {
-          const double x0 = xij[2 * k], x1 = xij[2 * k + 1];
-          gq[2] = 1.0 / std::sqrt(x0 * x0 + x1 * x1);
-        }
+        __builtin_prefetch(kernel.fmom + 2 * rev[k], 1);
+        __builtin_prefetch(kernel.fmass + rev[k], 1);
       }
-      const double xdi0 = xd[2 * i], xdi1 = xd[2 * i + 1];
-      const double rhoi = rho[i], ui0 = u[2 * i], ui1 = u[2 * i + 1];
-      const double* Gi = gu + 4 * i;  // (0,0), (1,0), (0,1), (1,1)
-      const bool i_active = act == nullptr || act[i];
-      for (int k = k1; k < k2; ++k) {
-        const int j = jj[k];
-        if (!i_active && !act[j]) continue;  // a pair of two inactive particles: not needed
-        const int r = rev[k];
-        const double* gq = geo.data() + 3 * (k - k1);
-        const double a0 = Aij[2 * k], a1 = Aij[2 * k + 1], b0 = Aji[2 * k], b1 = Aji[2 * k + 1];
-        const double G0 = a0 - b0, G1 = a1 - b1;  // Gamma = A_ij - A_ji
-        const double area = gq[0];
-        if (area == 0.0) {
-          fmass[k] = fmass[r] = 0.0;
-          fmom[2 * k] = fmom[2 * k + 1] = fmom[2 * r] = fmom[2 * r + 1] = 0.0;
-          continue;
-        }
-        const double inv_area = gq[1];
-        const double n0 = G0 * inv_area, n1 = G1 * inv_area;
-        const double x0 = xij[2 * k], x1 = xij[2 * k + 1];
-        const double wA = (a0 * xdi0 + a1 * xdi1) - (b0 * xd[2 * j] + b1 * xd[2 * j + 1]);  // w |Gamma|
-        const double uj0 = u[2 * j], uj1 = u[2 * j + 1];
-        const double* Gj = gu + 4 * j;
-
-        double rhoL = rhoi, rhoR = rho[j];
-        double uL0 = ui0, uL1 = ui1, uR0 = uj0, uR1 = uj1;
-        if constexpr (!std::is_same_v<Limit, FirstOrder>) {
-          const double drho = rhoR - rhoL;
-          rhoL += 0.5 * limit(x0 * grho[2 * i] + x1 * grho[2 * i + 1], drho);
-          rhoR -= 0.5 * limit(x0 * grho[2 * j] + x1 * grho[2 * j + 1], drho);
-          const double du0 = uR0 - uL0, du1 = uR1 - uL1;
-          // s = grad_u x_ij on both sides
-          const double si0 = Gi[0] * x0 + Gi[2] * x1, si1 = Gi[1] * x0 + Gi[3] * x1;
-          const double sj0 = Gj[0] * x0 + Gj[2] * x1, sj1 = Gj[1] * x0 + Gj[3] * x1;
-          uL0 += 0.5 * limit(si0, du0);
-          uR0 -= 0.5 * limit(sj0, du0);
-          uL1 += 0.5 * limit(si1, du1);
-          uR1 -= 0.5 * limit(sj1, du1);
-        }
-        double pL, pR, cL, cR;
-        eos.state(rhoL, pL, cL);
-        eos.state(rhoR, pR, cR);
-        const double rhob = 0.5 * (rhoL + rhoR), cb = 0.5 * (cL + cR);
-        const double q = 1.0 / (2.0 * rhob * cb * cb);  // one division for 1/(2 rho c) and 1/c^2
-        const double unL = uL0 * n0 + uL1 * n1, unR = uR0 * n0 + uR1 * n1;
-        const double dun = unL - unR;
-        const double un_star = 0.5 * (unL + unR) + (pL - pR) * (q * cb);
-        const double diss = low ? std::min(eta * std::max(dun, 0.0), cb) : cb;
-        const double pbar = 0.5 * (pL + pR);
-        const double p_star = pbar + 0.5 * rhob * diss * dun;
-        const double rho_star = rhob + (p_star - pbar) * (2.0 * rhob * q);
-        const double rel = un_star - wA * inv_area;
-        // u* = un* n + the upwind side's tangential velocity
-        const bool up = rel >= 0.0;
-        const double t0 = up ? uL0 - unL * n0 : uR0 - unR * n0;
-        const double t1 = up ? uL1 - unL * n1 : uR1 - unR * n1;
-        const double us0 = un_star * n0 + t0, us1 = un_star * n1 + t1;
-        const double fm = rho_star * rel * area;
-        double fp0 = fm * us0 + p_star * G0, fp1 = fm * us1 + p_star * G1;
-        if (viscous) {
-          const double inv_dist = gq[2];
-          const double e0 = x0 * inv_dist, e1 = x1 * inv_dist;
-          // G = (grad_u_i + grad_u_j)/2, column-major
-          double g00 = 0.5 * (Gi[0] + Gj[0]), g10 = 0.5 * (Gi[1] + Gj[1]);
-          double g01 = 0.5 * (Gi[2] + Gj[2]), g11 = 0.5 * (Gi[3] + Gj[3]);
-          // Divergence from the averaged gradient: the face-normal correction below puts the jump
-          // along e into the diagonal and would create a spurious divergence in a shear flow
-          // (Couette L2 0.0176 instead of 0.0107 at ny = 20, t = 0.2).
-          const double div = g00 + g11;
-          // G += ((u_j - u_i)/|x_ij| - G e) e^T
-          const double c0 = (uj0 - ui0) * inv_dist - (g00 * e0 + g01 * e1);
-          const double c1 = (uj1 - ui1) * inv_dist - (g10 * e0 + g11 * e1);
-          g00 += c0 * e0;
-          g01 += c0 * e1;
-          g10 += c1 * e0;
-          g11 += c1 * e1;
-          // tau = mu (G + G^T) - (2/3) mu div I;  fp -= tau Gamma
-          const double md = two_thirds_mu * div;
-          const double t00 = mu * (g00 + g00) - md, t01 = mu * (g01 + g10);
-          const double t10 = mu * (g10 + g01), t11 = mu * (g11 + g11) - md;
-          fp0 -= t00 * G0 + t01 * G1;
-          fp1 -= t10 * G0 + t11 * G1;
-        }
-        fmass[k] = fm;
-        fmom[2 * k] = fp0;
-        fmom[2 * k + 1] = fp1;
-        fmass[r] = -fm;
-        fmom[2 * r] = -fp0;
-        fmom[2 * r + 1] = -fp1;
+      const typename PairKernel<Limit>::Own o = kernel.own(i);
+      if (act == nullptr) {
+        int k = k1;
+        for (; k + 1 < k2; k += 2) kernel.two(o, k, k + 1, true);
+        if (k < k2) kernel.two(o, k, k, false);
+        continue;
       }
+      // Only the pairs with an active particle.
+      ks.clear();
+      for (int k = k1; k < k2; ++k)
+        if (act[i] || act[jj[k]]) ks.push_back(k);
+      const int n = static_cast<int>(ks.size());
+      int l = 0;
+      for (; l + 1 < n; l += 2) kernel.two(o, ks[l], ks[l + 1], true);
+      if (l < n) kernel.two(o, ks[l], ks[l], false);
     }
   }
 }

@@ -17,6 +17,8 @@ fvpm_test(test_hdf5_writer unit test_hdf5_writer.cpp)
 fvpm_test(test_run_file unit test_run_file.cpp)
 target_link_libraries(test_hdf5_writer PRIVATE hdf5::hdf5)
 fvpm_test(test_free_stream unit test_free_stream.cpp)
+# The flux evaluator against a pair-by-pair scalar reference, bit for bit (about 0.3 s).
+fvpm_test(test_fluxes unit test_fluxes.cpp)
 fvpm_test(test_taylor_green verification test_taylor_green.cpp)
 fvpm_test(test_cli unit test_cli.cpp)
 fvpm_test(test_thread_governor unit test_thread_governor.cpp)
