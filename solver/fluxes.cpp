@@ -49,9 +49,7 @@ void FluxEvaluator::evaluate(const FluxInput& in, Rates& out) {
 }
 
 void FluxEvaluator::evaluate_rates(const FluxInput& in, Rates& out) {
-  const int M = static_cast<int>(in.geometry.neighbours().j.size());
-  fmass_.resize(M);  // every entry is written by its pair (zero for a pair without a face)
-  fmom_.resize(M);
+  number_pairs(in);
   if (opt_.reconstruction == Reconstruction::first_order) {
     pair_fluxes(in, FirstOrder{});
   } else {
@@ -62,6 +60,27 @@ void FluxEvaluator::evaluate_rates(const FluxInput& in, Rates& out) {
     }
   }
   gather(in, out);
+}
+
+// The pairs of every particle i, its entries with j > i (a suffix of its list, sorted by j), are
+// numbered consecutively: pair k + pair_offset_[i] for entry k >= split_[i].
+void FluxEvaluator::number_pairs(const FluxInput& in) {
+  const NeighbourList& nl = in.geometry.neighbours();
+  const int N = in.geometry.size();
+  split_.resize(static_cast<std::size_t>(N));
+  pair_offset_.resize(static_cast<std::size_t>(N));
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    int k = nl.start[i];
+    while (k < nl.start[i + 1] && nl.j[k] < i) ++k;
+    split_[i] = k;
+  }
+  int p = 0;
+  for (int i = 0; i < N; ++i) {
+    pair_offset_[i] = p - split_[i];
+    p += nl.start[i + 1] - split_[i];
+  }
+  pairs_.resize(static_cast<std::size_t>(p));  // every pair is written by pair_fluxes (or not read)
 }
 
 // Renormalised gradients of rho and u, falling back to Gamma/V where M_i is badly conditioned.
@@ -116,18 +135,27 @@ void FluxEvaluator::gradients(const FluxInput& in) {
 void FluxEvaluator::gather_pairs(const FluxInput& in, int i, Gathered& a) const {
   const Geometry& g = in.geometry;
   const NeighbourList& nl = g.neighbours();
-  const Primitives& pr = in.prim;
-  const Vec2 xdi = in.xdot.col(i);
-  const double rhoi = pr.rho[i];
+  const int* rev = g.reverse().data();
+  const int split = split_[i], end = nl.start[i + 1];
+  // j < i: the pair (j, i), stored by j, with the signs of j's side; a - (-m) is a + m (the sums
+  // start at +0 and never become -0, so a zero flux adds the same either way).
+  for (int k = nl.start[i]; k < split; ++k) {
+    const PairFlux& f = pairs_[static_cast<std::size_t>(rev[k] + pair_offset_[nl.j[k]])];
+    a.dm += f.mass;
+    a.dp += Vec2(f.mom0, f.mom1);
+    a.dv -= f.volume;
+  }
+  const PairFlux* own = pairs_.data() + pair_offset_[i];  // j > i: i's own pairs
+  for (int k = split; k < end; ++k) {
+    a.dm -= own[k].mass;
+    a.dp -= Vec2(own[k].mom0, own[k].mom1);
+    a.dv += own[k].volume;
+  }
   const Vec2 gvec = in.body_force;
-  const bool gravity = gvec.squaredNorm() > 0.0;
-  for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
-    a.dm -= fmass_[k];
-    a.dp -= fmom_[k];
-    a.dv += g.one_sided(k).dot(xdi) - g.other_side(k).dot(Vec2(in.xdot.col(nl.j[k])));
-    if (gravity) {
-      a.sg += (0.5 * (rhoi + pr.rho[nl.j[k]]) * 0.5 * gvec.dot(nl.xij[k])) * g.gamma(k);
-    }
+  if (gvec.squaredNorm() > 0.0) {
+    const double rhoi = in.prim.rho[i];
+    for (int k = nl.start[i]; k < end; ++k)
+      a.sg += (0.5 * (rhoi + in.prim.rho[nl.j[k]]) * 0.5 * gvec.dot(nl.xij[k])) * g.gamma(k);
   }
 }
 
@@ -232,7 +260,6 @@ struct PairKernel {
   };
 
   const int* __restrict jj;
-  const int* __restrict rev;
   const double* __restrict xij;  // (x, y) per entry
   const double* __restrict Aij;
   const double* __restrict Aji;
@@ -241,8 +268,7 @@ struct PairKernel {
   const double* __restrict xd;
   const double* __restrict grho;  // (x, y) per particle
   const double* __restrict gu;    // column-major 2x2 per particle: (0,0), (1,0), (0,1), (1,1)
-  double* __restrict fmass;
-  double* __restrict fmom;
+  PairFlux* __restrict out;
   TaitEval eos;  // a copy: the stores into the flux arrays cannot alias it
   Limit limit;
   bool low, viscous;
@@ -254,9 +280,9 @@ struct PairKernel {
             G[0], G[1], G[2], G[3]};
   }
 
-  // The pairs of entries ka and kb of particle i (and their reverse entries, which get the
-  // negative); kb's lane is stored only if store_b (kb = ka for the last pair of an odd count).
-  void two(const Own& o, int ka, int kb, bool store_b) const {
+  // The pairs of entries ka and kb of particle i, stored as pairs pa and pb; kb's lane only if
+  // store_b (kb = ka for the last pair of an odd count).
+  void two(const Own& o, int ka, int kb, int pa, int pb, bool store_b) const {
     const int ja = jj[ka], jb = jj[kb];
     D a0, a1, b0, b1, x0, x1;
     D::gather_xy(Aij + 2 * ka, Aij + 2 * kb, a0, a1);
@@ -334,23 +360,16 @@ struct PairKernel {
       fp0 -= t00 * G0 + t01 * G1;
       fp1 -= t10 * G0 + t11 * G1;
     }
-    // A pair without a face has no flux (+0 on both sides, as its values above are not finite).
+    // A pair without a face has no flux (+0, as its values above are not finite); its GCL term stays.
     const Mask2 face = !(area == 0.0);
     fm = select(face, fm, D(0.0));
     fp0 = select(face, fp0, D(0.0));
     fp1 = select(face, fp1, D(0.0));
-    const D nfm = select(face, -fm, D(0.0)), nfp0 = select(face, -fp0, D(0.0)), nfp1 = select(face, -fp1, D(0.0));
-    const int ra = rev[ka];
-    _mm_storel_pd(fmass + ka, fm.v);
-    _mm_storel_pd(fmass + ra, nfm.v);
-    _mm_storeu_pd(fmom + 2 * ka, _mm_unpacklo_pd(fp0.v, fp1.v));
-    _mm_storeu_pd(fmom + 2 * ra, _mm_unpacklo_pd(nfp0.v, nfp1.v));
+    _mm_storeu_pd(&out[pa].mass, _mm_unpacklo_pd(fm.v, fp0.v));
+    _mm_storeu_pd(&out[pa].mom1, _mm_unpacklo_pd(fp1.v, wA.v));
     if (store_b) {
-      const int rb = rev[kb];
-      _mm_storeh_pd(fmass + kb, fm.v);
-      _mm_storeh_pd(fmass + rb, nfm.v);
-      _mm_storeu_pd(fmom + 2 * kb, _mm_unpackhi_pd(fp0.v, fp1.v));
-      _mm_storeu_pd(fmom + 2 * rb, _mm_unpackhi_pd(nfp0.v, nfp1.v));
+      _mm_storeu_pd(&out[pb].mass, _mm_unpackhi_pd(fm.v, fp0.v));
+      _mm_storeu_pd(&out[pb].mom1, _mm_unpackhi_pd(fp1.v, wA.v));
     }
   }
 };
@@ -363,15 +382,16 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
   const NeighbourList& nl = g.neighbours();
   const int N = g.size();
   const Primitives& pr = in.prim;
-  const PairKernel<Limit> kernel{nl.j.data(), g.reverse().data(), nl.xij.data()->data(), g.one_sided().data()->data(),
+  const PairKernel<Limit> kernel{nl.j.data(), nl.xij.data()->data(), g.one_sided().data()->data(),
                                  g.other_sides().data()->data(), pr.rho.data(), pr.u.data(), in.xdot.data(),
-                                 grad_rho_.data()->data(), grad_u_.data()->data(), fmass_.data(),
-                                 fmom_.data()->data(), TaitEval(in.eos), limit,
+                                 grad_rho_.data()->data(), grad_u_.data()->data(), pairs_.data(),
+                                 TaitEval(in.eos), limit,
                                  opt_.dissipation == Dissipation::low, opt_.viscous && in.mu > 0.0, opt_.eta,
                                  in.mu, (2.0 / 3.0) * in.mu};
   const int* start = nl.start.data();
   const int* jj = nl.j.data();
-  const int* rev = g.reverse().data();
+  const int* split = split_.data();
+  const int* offset = pair_offset_.data();
   const char* act = in.active ? in.active->data() : nullptr;
 
 #pragma omp parallel
@@ -379,22 +399,13 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
     std::vector<int> ks;  // the pairs of i to compute (a distributed run's narrow halo)
 #pragma omp for schedule(dynamic, 64)
     for (int i = 0; i < N; ++i) {
-      // Each pair once, from its lower index: the entries with j > i, a suffix of i's list (sorted
-      // by j); the reverse entry gets the negative.
-      const int k2 = start[i + 1];
-      int k1 = start[i];
-      while (k1 < k2 && jj[k1] < i) ++k1;
-      // The reverse entries lie in other particles' lists: start the loads of their flux slots,
-      // so that the misses overlap instead of stalling one pair each.
-      for (int k = k1; k < k2; ++k) {
-        __builtin_prefetch(kernel.fmom + 2 * rev[k], 1);
-        __builtin_prefetch(kernel.fmass + rev[k], 1);
-      }
+      // Each pair once, from its lower index: the entries with j > i, a suffix of i's list.
+      const int k1 = split[i], k2 = start[i + 1], off = offset[i];
       const typename PairKernel<Limit>::Own o = kernel.own(i);
       if (act == nullptr) {
         int k = k1;
-        for (; k + 1 < k2; k += 2) kernel.two(o, k, k + 1, true);
-        if (k < k2) kernel.two(o, k, k, false);
+        for (; k + 1 < k2; k += 2) kernel.two(o, k, k + 1, k + off, k + 1 + off, true);
+        if (k < k2) kernel.two(o, k, k, k + off, k + off, false);
         continue;
       }
       // Only the pairs with an active particle.
@@ -403,8 +414,8 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
         if (act[i] || act[jj[k]]) ks.push_back(k);
       const int n = static_cast<int>(ks.size());
       int l = 0;
-      for (; l + 1 < n; l += 2) kernel.two(o, ks[l], ks[l + 1], true);
-      if (l < n) kernel.two(o, ks[l], ks[l], false);
+      for (; l + 1 < n; l += 2) kernel.two(o, ks[l], ks[l + 1], ks[l] + off, ks[l + 1] + off, true);
+      if (l < n) kernel.two(o, ks[l], ks[l], ks[l] + off, ks[l] + off, false);
     }
   }
 }

@@ -59,6 +59,12 @@ struct FluxInput {
   const std::vector<char>* active = nullptr;
 };
 
+// What one pair (i, j > i) sends out of i through Gamma_ij: mass, momentum (x, y), and the GCL term
+// A_ij . xdot_i - A_ji . xdot_j of i's volume rate; j gets the negatives. Stored once per pair.
+struct PairFlux {
+  double mass, mom0, mom1, volume;
+};
+
 class FluxEvaluator {
  public:
   explicit FluxEvaluator(const SolverOptions& options) : opt_(options) {}
@@ -82,6 +88,7 @@ class FluxEvaluator {
   // Phases of evaluate(): gradients, pair fluxes (each pair once), gather per particle.
   struct Gathered;
   void gradients(const FluxInput& in);
+  void number_pairs(const FluxInput& in);
   template <class Limit>
   void pair_fluxes(const FluxInput& in, Limit limit);
   void gather(const FluxInput& in, Rates& out) const;
@@ -93,8 +100,9 @@ class FluxEvaluator {
   SolverOptions opt_;
   std::vector<Vec2> grad_rho_;
   std::vector<Mat2> grad_u_;
-  std::vector<double> fmass_;  // per neighbour entry
-  std::vector<Vec2> fmom_;
+  // The pairs of particle i are its entries k >= split_[i] (those with j > i), pair k + pair_offset_[i].
+  std::vector<int> split_, pair_offset_;
+  std::vector<PairFlux> pairs_;
   int guard_count_ = 0;
   std::vector<char> guarded_;  // per particle, 1 where the guard acted
 };
