@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <Eigen/Dense>
+#include <emmintrin.h>
 #include <type_traits>
 
 #include "solver/double2.hpp"
@@ -80,7 +81,10 @@ void FluxEvaluator::number_pairs(const FluxInput& in) {
     pair_offset_[i] = p - split_[i];
     p += nl.start[i + 1] - split_[i];
   }
-  pairs_.resize(static_cast<std::size_t>(p));  // every pair is written by pair_fluxes (or not read)
+  // Every pair is written by pair_fluxes (or not read). Some slack, so that a slightly larger pair
+  // count at a later stage does not reallocate (and copy and fault in) the whole array.
+  if (pairs_.capacity() < static_cast<std::size_t>(p)) pairs_.reserve(static_cast<std::size_t>(p) + p / 16);
+  pairs_.resize(static_cast<std::size_t>(p));
 }
 
 // Renormalised gradients of rho and u, falling back to Gamma/V where M_i is badly conditioned.
@@ -135,27 +139,42 @@ void FluxEvaluator::gradients(const FluxInput& in) {
 void FluxEvaluator::gather_pairs(const FluxInput& in, int i, Gathered& a) const {
   const Geometry& g = in.geometry;
   const NeighbourList& nl = g.neighbours();
-  const int* rev = g.reverse().data();
+  const int* __restrict jj = nl.j.data();
+  const int* __restrict rev = g.reverse().data();
+  const int* __restrict offset = pair_offset_.data();
+  const PairFlux* __restrict pf = pairs_.data();
   const int split = split_[i], end = nl.start[i + 1];
-  // j < i: the pair (j, i), stored by j, with the signs of j's side; a - (-m) is a + m (the sums
-  // start at +0 and never become -0, so a zero flux adds the same either way).
+  // Two packed sums, (dm, dp_x) and (dp_y, dv), matching the record's halves (mass, mom0) and
+  // (mom1, volume): one addition per half and entry, in registers (through `a` every addition
+  // waited for the previous store). A sign flip (xor) turns a subtraction into the addition of the
+  // negative, which is the same IEEE operation.
+  __m128d s1 = _mm_set_pd(a.dp[0], a.dm), s2 = _mm_set_pd(a.dv, a.dp[1]);
+  // j < i: the pair (j, i), stored by j, with the signs of j's side: dm, dp += ; dv -= (a - (-m) is
+  // a + m; the sums start at +0 and never become -0, so a zero flux adds the same either way).
+  const __m128d minus_volume = _mm_set_pd(-0.0, 0.0);
   for (int k = nl.start[i]; k < split; ++k) {
-    const PairFlux& f = pairs_[static_cast<std::size_t>(rev[k] + pair_offset_[nl.j[k]])];
-    a.dm += f.mass;
-    a.dp += Vec2(f.mom0, f.mom1);
-    a.dv -= f.volume;
+    const double* f = &pf[rev[k] + offset[jj[k]]].mass;
+    s1 = _mm_add_pd(s1, _mm_loadu_pd(f));
+    s2 = _mm_add_pd(s2, _mm_xor_pd(_mm_loadu_pd(f + 2), minus_volume));
   }
-  const PairFlux* own = pairs_.data() + pair_offset_[i];  // j > i: i's own pairs
+  // j > i: i's own pairs: dm, dp -= ; dv +=.
+  const __m128d minus_mom1 = _mm_set_pd(0.0, -0.0);
+  const PairFlux* own = pf + offset[i];
   for (int k = split; k < end; ++k) {
-    a.dm -= own[k].mass;
-    a.dp -= Vec2(own[k].mom0, own[k].mom1);
-    a.dv += own[k].volume;
+    const double* f = &own[k].mass;
+    s1 = _mm_sub_pd(s1, _mm_loadu_pd(f));
+    s2 = _mm_add_pd(s2, _mm_xor_pd(_mm_loadu_pd(f + 2), minus_mom1));
   }
+  a.dm = _mm_cvtsd_f64(s1);
+  a.dp = Vec2(_mm_cvtsd_f64(_mm_unpackhi_pd(s1, s1)), _mm_cvtsd_f64(s2));
+  a.dv = _mm_cvtsd_f64(_mm_unpackhi_pd(s2, s2));
   const Vec2 gvec = in.body_force;
   if (gvec.squaredNorm() > 0.0) {
     const double rhoi = in.prim.rho[i];
+    Vec2 sg = a.sg;
     for (int k = nl.start[i]; k < end; ++k)
-      a.sg += (0.5 * (rhoi + in.prim.rho[nl.j[k]]) * 0.5 * gvec.dot(nl.xij[k])) * g.gamma(k);
+      sg += (0.5 * (rhoi + in.prim.rho[jj[k]]) * 0.5 * gvec.dot(nl.xij[k])) * g.gamma(k);
+    a.sg = sg;
   }
 }
 
