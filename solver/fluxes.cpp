@@ -159,9 +159,9 @@ void FluxEvaluator::gather_pairs(const FluxInput& in, int i, Gathered& a) const 
   }
   // j > i: i's own pairs: dm, dp -= ; dv +=.
   const __m128d minus_mom1 = _mm_set_pd(0.0, -0.0);
-  const PairFlux* own = pf + offset[i];
+  const int own = offset[i];
   for (int k = split; k < end; ++k) {
-    const double* f = &own[k].mass;
+    const double* f = &pf[k + own].mass;
     s1 = _mm_sub_pd(s1, _mm_loadu_pd(f));
     s2 = _mm_add_pd(s2, _mm_xor_pd(_mm_loadu_pd(f + 2), minus_mom1));
   }
@@ -261,6 +261,10 @@ void FluxEvaluator::gather(const FluxInput& in, Rates& out) const {
     out.dvolume[i] = a.dv;
   }
 }
+
+// The pair kernel and the gather move a record's halves (mass, mom0) and (mom1, volume) as packed
+// pairs of doubles.
+static_assert(sizeof(PairFlux) == 4 * sizeof(double) && std::is_standard_layout_v<PairFlux>);
 
 namespace {
 
