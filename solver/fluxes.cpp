@@ -61,6 +61,7 @@ void FluxEvaluator::evaluate_rates(const FluxInput& in, Rates& out) {
     }
   }
   gather(in, out);
+  pairs_.reset();  // not kept across the geometry phase (where a Verlet rebuild sets the peak)
 }
 
 // The pairs of every particle i, its entries with j > i (a suffix of its list, sorted by j), are
@@ -81,10 +82,8 @@ void FluxEvaluator::number_pairs(const FluxInput& in) {
     pair_offset_[i] = p - split_[i];
     p += nl.start[i + 1] - split_[i];
   }
-  // Every pair is written by pair_fluxes (or not read). Some slack, so that a slightly larger pair
-  // count at a later stage does not reallocate (and copy and fault in) the whole array.
-  if (pairs_.capacity() < static_cast<std::size_t>(p)) pairs_.reserve(static_cast<std::size_t>(p) + p / 16);
-  pairs_.resize(static_cast<std::size_t>(p));
+  // Every pair is written by pair_fluxes (or not read): no fill.
+  pairs_.reset(new PairFlux[static_cast<std::size_t>(p)]);
 }
 
 // Renormalised gradients of rho and u, falling back to Gamma/V where M_i is badly conditioned.
@@ -142,7 +141,7 @@ void FluxEvaluator::gather_pairs(const FluxInput& in, int i, Gathered& a) const 
   const int* __restrict jj = nl.j.data();
   const int* __restrict rev = g.reverse().data();
   const int* __restrict offset = pair_offset_.data();
-  const PairFlux* __restrict pf = pairs_.data();
+  const PairFlux* __restrict pf = pairs_.get();
   const int split = split_[i], end = nl.start[i + 1];
   // Two packed sums, (dm, dp_x) and (dp_y, dv), matching the record's halves (mass, mom0) and
   // (mom1, volume): one addition per half and entry, in registers (through `a` every addition
@@ -407,7 +406,7 @@ void FluxEvaluator::pair_fluxes(const FluxInput& in, Limit limit) {
   const Primitives& pr = in.prim;
   const PairKernel<Limit> kernel{nl.j.data(), nl.xij.data()->data(), g.one_sided().data()->data(),
                                  g.other_sides().data()->data(), pr.rho.data(), pr.u.data(), in.xdot.data(),
-                                 grad_rho_.data()->data(), grad_u_.data()->data(), pairs_.data(),
+                                 grad_rho_.data()->data(), grad_u_.data()->data(), pairs_.get(),
                                  TaitEval(in.eos), limit,
                                  opt_.dissipation == Dissipation::low, opt_.viscous && in.mu > 0.0, opt_.eta,
                                  in.mu, (2.0 / 3.0) * in.mu};

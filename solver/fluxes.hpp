@@ -24,6 +24,7 @@
 // See docs/numerics.md.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include "solver/case.hpp"
@@ -102,7 +103,7 @@ class FluxEvaluator {
   std::vector<Mat2> grad_u_;
   // The pairs of particle i are its entries k >= split_[i] (those with j > i), pair k + pair_offset_[i].
   std::vector<int> split_, pair_offset_;
-  std::vector<PairFlux> pairs_;
+  std::unique_ptr<PairFlux[]> pairs_;  // during evaluate_rates() only
   int guard_count_ = 0;
   std::vector<char> guarded_;  // per particle, 1 where the guard acted
 };
