@@ -1,5 +1,7 @@
 #include "solver/geometry.hpp"
 
+#include "solver/event_order.hpp"
+
 #include <algorithm>
 #include <bit>
 #include <cstdint>
@@ -161,18 +163,13 @@ void local_segments(const Domain& domain, const std::vector<Vec2>& shifts, const
 }
 
 // Events on C_i: entry into and exit from every neighbour's disk, and the crossings of the local
-// segments (neutral), in `ev`, and their order by pseudo-angle in `order`. Coincident neighbours are marked in `skip`
-// and counted in `coincident`. The neighbour events are made in one straight loop over the
-// displacements (no branch, no push_back; the events of a coincident neighbour are dropped
-// afterwards, keeping the order of the rest). The sort runs on packed integer keys (the key's bits,
-// which order as the doubles do for keys >= 0, with the event's index in the low bits), then an
-// insertion pass on the full keys restores their exact order (it moves only events closer than
-// 2^-40, whose arcs are below kArcTol anyway). The events stay where they are made: the sweep
-// reads them through `order`.
+// segments (neutral), in `ev` (their order by pseudo-angle is made afterwards, solver/event_order.hpp:
+// the events stay where they are made and the sweep reads them through that order). Coincident
+// neighbours are marked in `skip` and counted in `coincident`. The neighbour events are made in one
+// straight loop over the displacements (no branch, no push_back; the events of a coincident
+// neighbour are dropped afterwards, keeping the order of the rest), the wall crossings after them.
 void circle_events(const NeighbourList& nl, int k0, int nn, double R, const std::vector<LocalSegment>& segs,
-                   Events& raw, std::vector<int>& order, std::vector<std::uint64_t>& packed,
-                   std::vector<int>& buckets, std::vector<std::uint16_t>& bucket_of, std::vector<char>& skip,
-                   int& coincident) {
+                   Events& raw, std::vector<char>& skip, int& coincident) {
   const double R2 = R * R;
   const double coincident2 = kCoincident * kCoincident * R2;
   raw.resize(2 * static_cast<std::size_t>(nn) + 2 * segs.size());
@@ -249,55 +246,6 @@ void circle_events(const NeighbourList& nl, int k0, int nn, double R, const std:
     }
   }
   raw.resize(n);
-  order.resize(n);
-  constexpr int kIndexBits = 12;
-  if (n > (std::size_t{1} << kIndexBits)) {
-    for (std::size_t e = 0; e < n; ++e) order[e] = static_cast<int>(e);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return raw.key[a] < raw.key[b]; });
-    return;
-  }
-  constexpr std::uint64_t kLow = (std::uint64_t{1} << kIndexBits) - 1;
-  // Bucket pass on the key (about one event per bucket), then an insertion sort that has only
-  // the few inversions inside buckets left: O(n) where std::sort is O(n log n) with unpredictable
-  // branches.
-  int nb = 1;
-  while (2 * nb < static_cast<int>(n)) nb <<= 1;  // about two events per bucket
-  const double scale = 0.25 * nb;
-  buckets.assign(nb + 1, 0);
-  bucket_of.resize(n);
-  for (std::size_t e = 0; e < n; ++e) {
-    const int b = std::min(nb - 1, static_cast<int>(raw.key[e] * scale));
-    bucket_of[e] = static_cast<std::uint16_t>(b);
-    ++buckets[b + 1];
-  }
-  for (int b = 0; b < nb; ++b) buckets[b + 1] += buckets[b];
-  packed.resize(n);
-  for (std::size_t e = 0; e < n; ++e)
-    packed[buckets[bucket_of[e]]++] = (std::bit_cast<std::uint64_t>(raw.key[e] + 0.0) & ~kLow) | e;  // + 0.0: -0 -> +0
-  for (std::size_t a = 1; a < n; ++a) {
-    const std::uint64_t t = packed[a];
-    std::size_t b = a;
-    for (; b > 0 && t < packed[b - 1]; --b) packed[b] = packed[b - 1];
-    packed[b] = t;
-  }
-  // The order, noting whether any neighbours differ in the bits dropped by the packing.
-  const double* key = raw.key.data();
-  bool ordered = true;
-  double prev = -1.0;
-  for (std::size_t e = 0; e < n; ++e) {
-    const int o = static_cast<int>(packed[e] & kLow);
-    order[e] = o;
-    ordered &= !(key[o] < prev);
-    prev = key[o];
-  }
-  if (ordered) return;
-  for (std::size_t a = 1; a < n; ++a) {
-    const int t = order[a];
-    if (!(key[t] < key[order[a - 1]])) continue;
-    std::size_t b = a;
-    for (; b > 0 && key[t] < key[order[b - 1]]; --b) order[b] = order[b - 1];
-    order[b] = t;
-  }
 }
 
 // What the sweep of C_i finds besides the A_ij: the free-surface vector and moment and the arc sum
@@ -566,14 +514,12 @@ double wall_pieces(const NeighbourList& nl, int k0, int nn, double R, const Vec2
 struct Geometry::Workspace {
   Events ev;
   std::vector<int> order;
-  std::vector<std::uint64_t> packed;
-  std::vector<int> buckets;
-  std::vector<std::uint16_t> bucket_of;
+  EventSorter sorter;
   SweepState sweep;
   std::vector<char> skip;
   std::vector<LocalSegment> segs;
   std::vector<double> breaks, wsums;
-  int retests = 0, coincident = 0, max_neighbours = 0;
+  int retests = 0, coincident = 0, max_neighbours = 0, warm = 0;
 };
 
 void Geometry::compute(const Points& x, const Domain& domain, double R, bool compute_volume) {
@@ -589,11 +535,12 @@ void Geometry::compute_particles(const Points& x, const Domain& domain, double R
   const int N = static_cast<int>(x.cols());
   neighbours_.find(x, domain, 2.0 * R, nl_);
   reset(N, compute_volume);
+  prepare_kept_orders(N);
 
   const std::vector<Vec2> shifts = domain.image_shifts();
   walls_near_.build(domain, shifts, x, R);
-  int retests = 0, coincident = 0, max_nb = 0;
-#pragma omp parallel reduction(+ : retests, coincident) reduction(max : max_nb)
+  int retests = 0, coincident = 0, max_nb = 0, warm = 0;
+#pragma omp parallel reduction(+ : retests, coincident, warm) reduction(max : max_nb)
   {
     Workspace w;
 #pragma omp for schedule(dynamic, 64)
@@ -605,14 +552,17 @@ void Geometry::compute_particles(const Points& x, const Domain& domain, double R
       // Inactive: its entries (and their reverse slots, written by no one else) zero, no walls.
       for (int k = nl_.start[i]; k < nl_.start[i + 1]; ++k) A_[k] = A_ji_[nl_.rev[k]] = Vec2::Zero();
       wall_tmp_[i].clear();
+      kept_n_[i] = 0;  // its events were not sorted
     }
     retests += w.retests;
     coincident += w.coincident;
+    warm += w.warm;
     max_nb = std::max(max_nb, w.max_neighbours);
   }
   stats_.degenerate_retests = retests;
   stats_.coincident_pairs = coincident;
   stats_.max_neighbours = max_nb;
+  stats_.warm_sorts = warm;
 
   gather_wall_entries();
   if (compute_volume) volumes_from_arcs();
@@ -644,7 +594,8 @@ void Geometry::particle(int i, const Points& x, const Domain& domain, const std:
   // side. A centre pushed slightly through a wall of a closed domain (a Lagrangian particle on a
   // floor) is outside: flip, so that its support still keeps the part inside Omega.
   const bool centre_in = !domain.closed || w.segs.empty() || inside_closed_walls(xi, domain.segments);
-  circle_events(nl_, k0, nn, R, w.segs, w.ev, w.order, w.packed, w.buckets, w.bucket_of, w.skip, w.coincident);
+  circle_events(nl_, k0, nn, R, w.segs, w.ev, w.skip, w.coincident);
+  sort_events(i, w);
   const FreeArcs f = sweep_arcs(nl_, k0, nn, R, w.ev, w.order, w.skip, w.segs, centre_in, compute_volume, A_.data() + k0,
                                 compute_volume ? S_.data() + k0 : nullptr, w.sweep, w.retests);
   // A_ij is A_ji of the reverse entry (j's entry for i): written here, once per entry and by one
@@ -655,6 +606,43 @@ void Geometry::particle(int i, const Points& x, const Domain& domain, const std:
   fs_moment_[i] = f.moment;
   own_arc_[i] = f.own;
   wall_vol_[i] = wall_pieces(nl_, k0, nn, R, xi, w.segs, w.skip, w.breaks, w.wsums, wall_tmp_[i]);
+}
+
+// The events' order: warm-started from the previous stage's order of particle i when its neighbour
+// list is the previous call's (the same events, moved a little: a few swaps), else from scratch;
+// both give the same order (solver/event_order.hpp). The order is kept for the next stage in i's
+// slot, 2 bytes per wide-list entry plus kOrderSlack for the wall crossings (an order that does not
+// fit, or has more than 255 events, is not kept).
+void Geometry::sort_events(int i, Workspace& w) {
+  const std::size_t n = w.ev.key.size();
+  const int* ws = neighbours_.wide_offsets().data();
+  std::uint8_t* slot = kept_order_.data() + 2 * std::size_t(ws[i]) + kOrderSlack * std::size_t(i);
+  const std::size_t cap = std::min<std::size_t>(255, 2 * std::size_t(ws[i + 1] - ws[i]) + kOrderSlack);
+  if (n > 0 && kept_n_[i] == n && !neighbours_.changed()[i]) {
+    w.order.resize(n);
+    int* order = w.order.data();
+    for (std::size_t e = 0; e < n; ++e) order[e] = slot[e];
+    ++w.warm;
+    if (!EventSorter::sort_warm(w.ev.key.data(), n, order)) return;  // the slot holds it already
+  } else {
+    w.sorter.sort_cold(w.ev.key.data(), n, w.order);
+  }
+  if (n > cap) {
+    kept_n_[i] = 0;
+    return;
+  }
+  for (std::size_t e = 0; e < n; ++e) slot[e] = static_cast<std::uint8_t>(w.order[e]);
+  kept_n_[i] = static_cast<std::uint8_t>(n);
+}
+
+// The kept orders' slots follow the wide list's offsets, fixed between its rebuilds: new slots
+// (and no kept order) after a rebuild.
+void Geometry::prepare_kept_orders(int N) {
+  if (neighbours_.rebuilds() == kept_epoch_ && static_cast<int>(kept_n_.size()) == N) return;
+  kept_epoch_ = neighbours_.rebuilds();
+  const std::size_t W = static_cast<std::size_t>(neighbours_.wide_offsets()[N]);
+  kept_order_.resize(2 * W + kOrderSlack * static_cast<std::size_t>(N));
+  kept_n_.assign(N, 0);
 }
 
 void Geometry::gather_wall_entries() {

@@ -30,6 +30,8 @@
 // chord passes within round-off of a wall vertex. Arcs shorter than arc_tol are dropped.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -52,6 +54,7 @@ struct GeometryStats {
   int degenerate_retests = 0;  // arcs whose inside test had to be repeated (vertex on a chord)
   int coincident_pairs = 0;    // neighbours closer than 1e-12 R (skipped)
   int max_neighbours = 0;
+  int warm_sorts = 0;          // event orders warm-started from the previous compute's
 };
 
 // The free-surface decision, made here once for the solver, the corrections and the diagnostics:
@@ -118,6 +121,8 @@ class Geometry {
   void compute_particles(const Points& x, const Domain& domain, double R, bool compute_volume, const char* active);
   void particle(int i, const Points& x, const Domain& domain, const std::vector<Vec2>& shifts, double R,
                 bool compute_volume, Workspace& w);
+  void sort_events(int i, Workspace& w);
+  void prepare_kept_orders(int N);
   void gather_wall_entries();
   void volumes_from_arcs();
 
@@ -137,6 +142,13 @@ class Geometry {
   std::vector<double> own_arc_;  // sum R|a|/sigma- over i's own arcs (volume)
   std::vector<double> wall_vol_; // wall-piece volume term
   std::vector<std::vector<WallEntry>> wall_tmp_;
+  // The event order of every particle from the previous compute (the warm start of the next one's
+  // sort; geometry.cpp, sort_events): uint8 event indices in a slot per particle, and their count
+  // (0: none kept); valid for the wide list of the Verlet rebuild kept_epoch_.
+  static constexpr std::size_t kOrderSlack = 8;
+  std::vector<std::uint8_t> kept_order_;
+  std::vector<std::uint8_t> kept_n_;
+  long kept_epoch_ = -1;
 };
 
 }  // namespace fvpm

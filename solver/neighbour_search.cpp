@@ -191,7 +191,8 @@ bool NeighbourCache::valid_for(const Points& x, const Domain& domain, double cut
 
 void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
   ++calls_;
-  if (!valid_for(x, domain, cutoff)) {
+  const bool rebuilt = !valid_for(x, domain, cutoff);
+  if (rebuilt) {
     double skin = skin_fraction_ * cutoff;
     for (int c = 0; c < kDim; ++c)
       if (domain.periodic[c]) skin = std::max(0.0, std::min(skin, domain.period(c) / 3.0 - cutoff));
@@ -211,6 +212,7 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
   const double cut2 = cutoff * cutoff;
   const int W = static_cast<int>(wide_.j.size());
   kept_.resize(W);
+  changed_.resize(N);
   out.start.assign(N + 1, 0);
   // Two passes over the wide list: the counts (and which entries are kept), then the kept entries
   // with their displacements computed again (the same operations, so the same bits) instead of
@@ -219,12 +221,15 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
   for (int i = 0; i < N; ++i) {
     const Vec2 xi = x.col(i);
     int n = 0;
+    bool changed = rebuilt;
     for (int k = wide_.start[i]; k < wide_.start[i + 1]; ++k) {
       const bool keep = domain.min_image(Vec2(x.col(wide_.j[k]) - xi)).squaredNorm() < cut2;
+      changed |= (kept_[k] >= 0) != keep;  // kept_ holds the previous call's entries
       kept_[k] = keep ? 0 : -1;
       n += keep;
     }
     out.start[i + 1] = n;
+    changed_[i] = changed;
   }
   counts_to_offsets(out);
   source_.resize(out.start[N]);

@@ -43,6 +43,12 @@ class NeighbourCache {
   explicit NeighbourCache(double skin_fraction = 0.1) : skin_fraction_(skin_fraction) {}
   void find(const Points& x, const Domain& domain, double cutoff, NeighbourList& out);
   long rebuilds() const { return rebuilds_; }
+  // Per particle: 1 if its list (the j) may differ from the previous call's (always after a
+  // rebuild), 0 if it is the same.
+  const std::vector<char>& changed() const { return changed_; }
+  // The wide list's CSR offsets (size N+1), fixed between rebuilds: slots per particle for data
+  // kept from call to call (the geometry's event orders).
+  const std::vector<int>& wide_offsets() const { return wide_.start; }
   long calls() const { return calls_; }
 
  private:
@@ -51,6 +57,7 @@ class NeighbourCache {
   NeighbourList wide_;  // neighbours within cutoff_ + skin_ at x_ref_ (j, rev; xij released)
   std::vector<int> kept_;   // filtered entry of every wide_ entry (-1: beyond the cutoff)
   std::vector<int> source_; // wide_ entry of every filtered entry
+  std::vector<char> changed_;
   Points x_ref_;
   double cutoff_ = -1.0, skin_ = 0.0;
   bool periodic_[kDim] = {false, false};

@@ -1278,3 +1278,108 @@ TEST(GeometryActive, ActiveParticlesEqualTheFullComputeExactly) {
     for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) ASSERT_EQ(part.gamma(k), full.gamma(k)) << i << " " << k;
   }
 }
+
+// =============================================================================================
+// 11. The event order warm-started from the previous compute (solver/event_order.hpp)
+
+#include "solver/event_order.hpp"
+
+namespace {
+
+// The one order both sorts must give: ascending key, equal keys by ascending index.
+std::vector<int> key_then_index(const std::vector<double>& key) {
+  std::vector<int> o(key.size());
+  for (std::size_t e = 0; e < o.size(); ++e) o[e] = static_cast<int>(e);
+  std::sort(o.begin(), o.end(), [&](int a, int b) { return key[a] < key[b] || (key[a] == key[b] && a < b); });
+  return o;
+}
+
+// Keys with many exact ties (a coarse grid of values, +0 and -0 among them) and without; the cold
+// sort, and the warm sort from a random permutation, from the reversed order and from a nearly
+// sorted one, all equal the (key, index) order. A warm sort that broke ties another way (or left
+// them where they were) fails here, where the geometry's results might not show it.
+TEST(EventOrder, WarmAndColdSortsGiveTheOrderOfKeyThenIndex) {
+  std::mt19937_64 rng(15);
+  fvpm::EventSorter sorter;
+  int ties = 0;
+  for (const std::size_t n : {1u, 2u, 3u, 7u, 40u, 72u, 150u, 255u, 5000u}) {
+    for (const int levels : {0, 3, 64}) {  // 0: continuous keys
+      std::uniform_real_distribution<double> u(0.0, 4.0);
+      std::uniform_int_distribution<int> q(0, std::max(levels - 1, 0));
+      std::vector<double> key(n);
+      for (auto& k : key) k = levels == 0 ? u(rng) : 4.0 * q(rng) / levels;
+      if (levels > 0 && n > 2) key[1] = -0.0;  // ties with +0 (level 0)
+      const std::vector<int> want = key_then_index(key);
+      for (std::size_t e = 1; e < n; ++e) ties += key[want[e]] == key[want[e - 1]];
+      std::vector<int> cold;
+      sorter.sort_cold(key.data(), n, cold);
+      EXPECT_EQ(cold, want) << "cold, n = " << n << ", levels " << levels;
+      std::vector<int> perm(n);
+      for (std::size_t e = 0; e < n; ++e) perm[e] = static_cast<int>(e);
+      std::shuffle(perm.begin(), perm.end(), rng);
+      std::vector<int> rev(want.rbegin(), want.rend()), near = want;
+      for (std::size_t e = 0; e + 1 < n; e += 5) std::swap(near[e], near[e + 1]);
+      for (auto* start : {&perm, &rev, &near}) {
+        std::vector<int> o = *start;
+        fvpm::EventSorter::sort_warm(key.data(), n, o.data());
+        EXPECT_EQ(o, want) << "warm, n = " << n << ", levels " << levels;
+      }
+      std::vector<int> again = want;
+      EXPECT_FALSE(fvpm::EventSorter::sort_warm(key.data(), n, again.data()));  // nothing to move
+    }
+  }
+  EXPECT_GT(ties, 1000);  // the tie rule is exercised
+}
+
+// A Geometry that computes again and again while the particles move by a little (its Verlet list
+// reused, its event orders warm-started) gives every array bit for bit what a fresh Geometry gives
+// at the same positions: a perfect lattice (exact ties between events), then small moves with and
+// without walls, and back to the lattice. The warm starts must happen (they are the point).
+TEST(GeometryWarmStart, RepeatedComputesEqualFreshOnesBitForBit) {
+  const int n = 20;
+  const double dx = 1.0 / n;
+  const Domain doms[] = {closed_box(1, 1), periodic_box(1, 1)};
+  for (const Domain& d : doms) {
+    const Points lat = lattice(n, n, dx);
+    Geometry kept;
+    long warm = 0, sorts = 0;
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    Points x = lat;
+    for (int call = 0; call < 12; ++call) {
+      if (call == 11) x = lat;                              // back to the ties
+      else if (call > 0)
+        for (int i = 0; i < x.cols(); ++i) x.col(i) += 0.004 * dx * Vec2(u(rng), u(rng));
+      kept.compute(x, d, 1.6 * dx, call % 4 == 0);
+      Geometry fresh;
+      fresh.compute(x, d, 1.6 * dx, call % 4 == 0);
+      EXPECT_EQ(fresh.stats().warm_sorts, 0);
+      if (call > 0) {
+        warm += kept.stats().warm_sorts;
+        sorts += x.cols();
+      }
+      const std::string at = (d.periodic[0] ? "periodic" : "closed box") + std::string(", call ") + num(call);
+      ASSERT_EQ(kept.neighbours().j, fresh.neighbours().j) << at;
+      EXPECT_TRUE(same_bits(kept.one_sided(), fresh.one_sided())) << at;
+      EXPECT_TRUE(same_bits(kept.other_sides(), fresh.other_sides())) << at;
+      EXPECT_TRUE(same_bits(kept.arc_weights(), fresh.arc_weights())) << at;
+      EXPECT_TRUE(same_bits(kept.free_surface_vectors(), fresh.free_surface_vectors())) << at;
+      EXPECT_TRUE(same_bits(kept.volumes(), fresh.volumes())) << at;
+      EXPECT_EQ(kept.wall_offsets(), fresh.wall_offsets()) << at;
+      ASSERT_EQ(kept.wall_entries().size(), fresh.wall_entries().size()) << at;
+      for (std::size_t w = 0; w < kept.wall_entries().size(); ++w) {
+        EXPECT_TRUE(std::memcmp(kept.wall_entries()[w].beta.data(), fresh.wall_entries()[w].beta.data(), sizeof(Vec2)) == 0);
+        EXPECT_TRUE(std::memcmp(kept.wall_entries()[w].centroid.data(), fresh.wall_entries()[w].centroid.data(),
+                                sizeof(Vec2)) == 0);
+      }
+      for (int i = 0; i < x.cols(); ++i)
+        ASSERT_TRUE(std::memcmp(kept.free_surface_moment(i).data(), fresh.free_surface_moment(i).data(), sizeof(fvpm::Mat2)) == 0)
+            << at << ", particle " << i;
+    }
+    // Moves of 0.004 dx per call: a few lists change, the rest start warm.
+    RecordProperty(d.periodic[0] ? "warm_fraction_periodic" : "warm_fraction_closed", num(double(warm) / sorts));
+    EXPECT_GT(warm, sorts / 2) << (d.periodic[0] ? "periodic" : "closed box");
+  }
+}
+
+}  // namespace

@@ -255,11 +255,24 @@ TEST(NeighbourCache, EqualsTheBruteForceListBitForBitWhileParticlesMove) {
       v.col(i) = Vec2(std::cos(a), std::sin(a));
     }
     fvpm::NeighbourCache cache;
-    NeighbourList got, ref;
+    NeighbourList got, ref, prev;
     const int calls = 60;
+    long changed = 0, unchanged = 0;
     for (int c = 0; c < calls; ++c) {
       fvpm::find_neighbours_brute_force(x, dom, cutoff, ref);
+      const long rebuilds = cache.rebuilds();
       cache.find(x, dom, cutoff, got);
+      // changed(): every list after a rebuild, else exactly the lists whose j differ from the
+      // previous call's.
+      ASSERT_EQ(cache.changed().size(), static_cast<std::size_t>(x.cols()));
+      for (int i = 0; i < x.cols(); ++i) {
+        const bool differs = cache.rebuilds() > rebuilds ||
+                             !std::equal(ref.j.begin() + ref.start[i], ref.j.begin() + ref.start[i + 1],
+                                         prev.j.begin() + prev.start[i], prev.j.begin() + prev.start[i + 1]);
+        ASSERT_EQ(cache.changed()[i] != 0, differs) << "call " << c << ", particle " << i;
+        (differs ? changed : unchanged) += cache.rebuilds() == rebuilds;
+      }
+      prev = ref;
       ASSERT_EQ(got.start, ref.start) << "call " << c;
       ASSERT_EQ(got.j, ref.j) << "call " << c;
       for (std::size_t k = 0; k < ref.xij.size(); ++k) ASSERT_EQ(got.xij[k], ref.xij[k]) << "call " << c << ", entry " << k;
@@ -271,6 +284,8 @@ TEST(NeighbourCache, EqualsTheBruteForceListBitForBitWhileParticlesMove) {
     EXPECT_EQ(cache.calls(), calls);
     EXPECT_GE(cache.rebuilds(), calls / 5);   // the criterion does trigger
     EXPECT_LE(cache.rebuilds(), calls / 4 + 1);  // and the list is reused in between
+    EXPECT_GT(changed, 0);        // between rebuilds some lists change
+    EXPECT_GT(unchanged, changed);  // and most do not
   }
 }
 
