@@ -55,62 +55,73 @@ inline int cell_coord(const Grid& g, const Domain& domain, double v, int c) {
 }
 
 // out.start[i + 1] holds the count of particle i: turn the counts into CSR offsets and size the
-// entry arrays.
-void counts_to_offsets(NeighbourList& out) {
+// entry arrays (xij too unless told otherwise).
+void counts_to_offsets(NeighbourList& out, bool with_xij = true) {
   const int N = static_cast<int>(out.start.size()) - 1;
   for (int i = 0; i < N; ++i) out.start[i + 1] += out.start[i];
   out.j.resize(out.start[N]);
-  out.xij.resize(out.start[N]);
+  if (with_xij) out.xij.resize(out.start[N]);
   out.rev.resize(out.start[N]);
 }
 
-// rev[k] by binary search in j's sorted list (the lists built from scratch).
-void reverse_by_search(NeighbourList& nl) {
+// rev[k] of a symmetric list with every j's list ascending: visiting the particles i in ascending
+// order, the entries of j's list that point back are met in ascending i, i.e. in their order in
+// j's list, so a cursor per particle finds each one (serial, O(pairs), no search).
+void reverse_by_cursor(NeighbourList& nl, std::vector<int>& cursor) {
   const int N = static_cast<int>(nl.start.size()) - 1;
   nl.rev.resize(nl.j.size());
-#pragma omp parallel for schedule(static)
-  for (int i = 0; i < N; ++i) {
-    for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) {
-      const int j = nl.j[k];
-      const auto first = nl.j.begin() + nl.start[j], last = nl.j.begin() + nl.start[j + 1];
-      nl.rev[k] = static_cast<int>(std::lower_bound(first, last, i) - nl.j.begin());
-    }
-  }
+  cursor.assign(nl.start.begin(), nl.start.end() - 1);
+  const int* j = nl.j.data();
+  int* rev = nl.rev.data();
+  int* cur = cursor.data();
+  for (int i = 0; i < N; ++i)
+    for (int k = nl.start[i]; k < nl.start[i + 1]; ++k) rev[k] = cur[j[k]]++;
 }
 
-}  // namespace
-
-void find_neighbours(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
+// The cell-list search: out.start, out.j (ascending) and out.rev of every pair closer than
+// `cutoff`, and per entry payload(d) in pay (d = x_j - x_i, minimum image).
+template <class P, class MakePayload>
+void cell_list(const Points& x, const Domain& domain, double cutoff, NeighbourList& out, std::vector<P>& pay,
+               MakePayload payload, CellListScratch& sc) {
   const int N = static_cast<int>(x.cols());
   const Grid g = make_grid(x, domain, cutoff);
   const int ncell = g.n[0] * g.n[1];
 
   // Counting sort of particles into cells; coordinates wrapped into the periodic box and
   // stored in cell order, so that the inner loop reads contiguous memory.
-  std::vector<int> cell_of(N), cell_start(ncell + 1, 0), sorted(N);
+  sc.cell_of.resize(N);
+  sc.cell_start.assign(ncell + 1, 0);
+  sc.sorted.resize(N);
+  sc.xs.resize(N);
+  sc.slot.resize(N);
   for (int i = 0; i < N; ++i) {
     const int cx = cell_coord(g, domain, x(0, i), 0), cy = cell_coord(g, domain, x(1, i), 1);
-    cell_of[i] = cx + g.n[0] * cy;
-    ++cell_start[cell_of[i] + 1];
+    sc.cell_of[i] = cx + g.n[0] * cy;
+    ++sc.cell_start[sc.cell_of[i] + 1];
   }
-  for (int c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
-  std::vector<Vec2> xs(N);
-  {
-    std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
-    for (int i = 0; i < N; ++i) {
-      const int s = fill[cell_of[i]]++;
-      sorted[s] = i;
-      xs[s] = domain.wrap(x.col(i));
-    }
+  int most = 0;  // the most particles in a cell
+  for (int c = 0; c < ncell; ++c) {
+    most = std::max(most, sc.cell_start[c + 1]);
+    sc.cell_start[c + 1] += sc.cell_start[c];
   }
-  std::vector<int> slot(N);
-  for (int s = 0; s < N; ++s) slot[sorted[s]] = s;
+  sc.fill.assign(sc.cell_start.begin(), sc.cell_start.end() - 1);
+  for (int i = 0; i < N; ++i) {
+    const int s = sc.fill[sc.cell_of[i]]++;
+    sc.sorted[s] = i;
+    sc.xs[s] = domain.wrap(x.col(i));
+  }
+  for (int s = 0; s < N; ++s) sc.slot[sc.sorted[s]] = s;
+  const int* cell_of = sc.cell_of.data();
+  const int* cell_start = sc.cell_start.data();
+  const int* sorted = sc.sorted.data();
+  const int* slot = sc.slot.data();
+  const Vec2* xs = sc.xs.data();
 
   const double cut2 = cutoff * cutoff;
   const Vec2 period(domain.period(0), domain.period(1));
   // Visits the candidates of particle i. With at least 3 cells per periodic direction, each
   // neighbouring cell is a single image, whose shift is known from the cell offset.
-  auto visit = [&](int i, auto&& emit) {
+  auto visit = [&](int i, auto&& candidate) {
     const int cx = cell_of[i] % g.n[0], cy = cell_of[i] / g.n[0];
     const Vec2 xi = xs[slot[i]];
     for (int dy = -1; dy <= 1; ++dy) {
@@ -133,45 +144,60 @@ void find_neighbours(const Points& x, const Domain& domain, double cutoff, Neigh
         const Vec2 off(sx - xi.x(), sy - xi.y());
         for (int s = cell_start[c]; s < cell_start[c + 1]; ++s) {
           const Vec2 d = xs[s] + off;
-          if (d.squaredNorm() < cut2 && sorted[s] != i) emit(sorted[s], d);
+          candidate(sorted[s], d, (d.squaredNorm() < cut2) & (sorted[s] != i));
         }
       }
     }
   };
 
+  // Counts, then the entries; both without a branch per candidate (about a third of the
+  // candidates of the 3 x 3 cells are neighbours: a coin toss).
   out.start.assign(N + 1, 0);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     int n = 0;
-    visit(i, [&](int, const Vec2&) { ++n; });
+    visit(i, [&](int, const Vec2&, bool in) { n += in; });
     out.start[i + 1] = n;
   }
-  counts_to_offsets(out);
-#pragma omp parallel for schedule(static)
-  for (int i = 0; i < N; ++i) {
-    const int k0 = out.start[i];
-    int k = k0;
-    visit(i, [&](int j, const Vec2& d) {
-      out.j[k] = j;
-      out.xij[k] = d;
-      ++k;
-    });
-    // Insertion sort by j: lists are short and nearly sorted, and the order must not
-    // depend on the thread count.
-    for (int a = k0 + 1; a < k; ++a) {
-      const int jj = out.j[a];
-      const Vec2 dd = out.xij[a];
-      int b = a - 1;
-      while (b >= k0 && out.j[b] > jj) {
-        out.j[b + 1] = out.j[b];
-        out.xij[b + 1] = out.xij[b];
-        --b;
+  counts_to_offsets(out, false);
+  pay.resize(out.j.size());
+#pragma omp parallel
+  {
+    std::vector<int> bj(9 * static_cast<std::size_t>(most) + 1);  // every candidate fits
+    std::vector<P> bp(bj.size());
+#pragma omp for schedule(static)
+    for (int i = 0; i < N; ++i) {
+      int n = 0;
+      visit(i, [&](int j, const Vec2& d, bool in) {
+        bj[n] = j;
+        bp[n] = payload(d);
+        n += in;
+      });
+      // Insertion sort by j: lists are short and nearly sorted, and the order must not depend on
+      // the thread count.
+      for (int a = 1; a < n; ++a) {
+        const int jj = bj[a];
+        const P pp = bp[a];
+        int b = a - 1;
+        for (; b >= 0 && bj[b] > jj; --b) {
+          bj[b + 1] = bj[b];
+          bp[b + 1] = bp[b];
+        }
+        bj[b + 1] = jj;
+        bp[b + 1] = pp;
       }
-      out.j[b + 1] = jj;
-      out.xij[b + 1] = dd;
+      std::copy(bj.begin(), bj.begin() + n, out.j.begin() + out.start[i]);
+      std::copy(bp.begin(), bp.begin() + n, pay.begin() + out.start[i]);
     }
   }
-  reverse_by_search(out);
+  reverse_by_cursor(out, sc.cursor);
+}
+
+}  // namespace
+
+void find_neighbours(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
+  CellListScratch sc;
+  cell_list(x, domain, cutoff, out, out.xij, [](const Vec2& d) { return d; }, sc);
 }
 
 bool NeighbourCache::valid_for(const Points& x, const Domain& domain, double cutoff) const {
@@ -189,66 +215,92 @@ bool NeighbourCache::valid_for(const Points& x, const Domain& domain, double cut
   return ok;
 }
 
+// The wide list at the current positions, with keep_ = 1 on the pairs closer than c - s (sure to
+// stay within c: each end moves by less than s/2 (1 - 5e-7) before the next rebuild, and the
+// margin 1e-9 covers the round-off of the two displacements, about 1e-16 L) and the others listed
+// as unsure.
+void NeighbourCache::rebuild(const Points& x, const Domain& domain, double cutoff) {
+  double skin = skin_fraction_ * cutoff;
+  for (int c = 0; c < kDim; ++c)
+    if (domain.periodic[c]) skin = std::max(0.0, std::min(skin, domain.period(c) / 3.0 - cutoff));
+  const double sure = std::max(0.0, cutoff - skin), sure2 = sure * sure * (1.0 - 1e-9);
+  // throws for a periodic length below 3 cutoffs
+  cell_list(x, domain, cutoff + skin, wide_, keep_,
+            [sure2](const Vec2& d) { return static_cast<std::uint8_t>(d.squaredNorm() < sure2); }, scratch_);
+  const int N = static_cast<int>(x.cols());
+  unsure_start_.assign(N + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    int n = 0;
+    for (int k = wide_.start[i]; k < wide_.start[i + 1]; ++k) n += keep_[k] == 0;
+    unsure_start_[i + 1] = n;
+  }
+  for (int i = 0; i < N; ++i) unsure_start_[i + 1] += unsure_start_[i];
+  unsure_.resize(unsure_start_[N]);
+#pragma omp parallel for schedule(static)
+  for (int i = 0; i < N; ++i) {
+    int u = unsure_start_[i];
+    for (int k = wide_.start[i]; k < wide_.start[i + 1]; ++k)
+      if (keep_[k] == 0) unsure_[u++] = k;
+  }
+  x_ref_ = x;
+  cutoff_ = cutoff;
+  skin_ = skin;
+  for (int c = 0; c < kDim; ++c) periodic_[c] = domain.periodic[c];
+  lo_ = domain.lo;
+  hi_ = domain.hi;
+  ++rebuilds_;
+}
+
 void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
   ++calls_;
   const bool rebuilt = !valid_for(x, domain, cutoff);
-  if (rebuilt) {
-    double skin = skin_fraction_ * cutoff;
-    for (int c = 0; c < kDim; ++c)
-      if (domain.periodic[c]) skin = std::max(0.0, std::min(skin, domain.period(c) / 3.0 - cutoff));
-    find_neighbours(x, domain, cutoff + skin, wide_);  // throws for a periodic length below 3 cutoffs
-    // The displacements of the wide list are not used again (each call recomputes them from the
-    // current positions): release them (16 B per wide entry).
-    std::vector<Vec2>().swap(wide_.xij);
-    x_ref_ = x;
-    cutoff_ = cutoff;
-    skin_ = skin;
-    for (int c = 0; c < kDim; ++c) periodic_[c] = domain.periodic[c];
-    lo_ = domain.lo;
-    hi_ = domain.hi;
-    ++rebuilds_;
-  }
+  if (rebuilt) rebuild(x, domain, cutoff);
   const int N = static_cast<int>(x.cols());
   const double cut2 = cutoff * cutoff;
   const int W = static_cast<int>(wide_.j.size());
+  rank_.resize(W);
   kept_.resize(W);
   changed_.resize(N);
   out.start.assign(N + 1, 0);
-  // Two passes over the wide list: the counts (and which entries are kept), then the kept entries
-  // with their displacements computed again (the same operations, so the same bits) instead of
-  // stored between the passes (16 B per wide entry).
+  // The counts: the unsure entries measured (whether the list changed is whether one of them
+  // flipped), then every entry's place in the filtered list and the kept entries in order, from
+  // the flags, without a branch per entry.
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     const Vec2 xi = x.col(i);
-    int n = 0;
     bool changed = rebuilt;
-    for (int k = wide_.start[i]; k < wide_.start[i + 1]; ++k) {
-      const bool keep = domain.min_image(Vec2(x.col(wide_.j[k]) - xi)).squaredNorm() < cut2;
-      changed |= (kept_[k] >= 0) != keep;  // kept_ holds the previous call's entries
-      kept_[k] = keep ? 0 : -1;
+    for (int u = unsure_start_[i]; u < unsure_start_[i + 1]; ++u) {
+      const int k = unsure_[u];
+      const std::uint8_t keep = domain.min_image(Vec2(x.col(wide_.j[k]) - xi)).squaredNorm() < cut2;
+      changed |= keep != keep_[k];
+      keep_[k] = keep;
+    }
+    const int k0 = wide_.start[i];
+    int n = 0;
+    for (int k = k0; k < wide_.start[i + 1]; ++k) {
+      const int keep = keep_[k];
+      rank_[k] = keep ? n : -1;
+      kept_[k0 + n] = k;  // written always, kept where kept (k0 + n <= k: inside i's range)
       n += keep;
     }
     out.start[i + 1] = n;
     changed_[i] = changed;
   }
   counts_to_offsets(out);
-  source_.resize(out.start[N]);
+  // The kept entries with their displacements (the same operations as the count's, so the same
+  // bits) and their reverse entries.
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
     const Vec2 xi = x.col(i);
-    int m = out.start[i];
-    for (int k = wide_.start[i]; k < wide_.start[i + 1]; ++k) {
-      if (kept_[k] < 0) continue;
-      out.j[m] = wide_.j[k];
-      out.xij[m] = domain.min_image(Vec2(x.col(wide_.j[k]) - xi));
-      source_[m] = k;
-      kept_[k] = m;
-      ++m;
+    const int m0 = out.start[i], n = out.start[i + 1] - m0, k0 = wide_.start[i];
+    for (int r = 0; r < n; ++r) {
+      const int k = kept_[k0 + r], j = wide_.j[k];
+      out.j[m0 + r] = j;
+      out.xij[m0 + r] = domain.min_image(Vec2(x.col(j) - xi));
+      out.rev[m0 + r] = out.start[j] + rank_[wide_.rev[k]];
     }
   }
-  const int M = out.start[N];
-#pragma omp parallel for schedule(static)
-  for (int m = 0; m < M; ++m) out.rev[m] = kept_[wide_.rev[source_[m]]];
 }
 
 void find_neighbours_brute_force(const Points& x, const Domain& domain, double cutoff, NeighbourList& out) {
@@ -267,7 +319,8 @@ void find_neighbours_brute_force(const Points& x, const Domain& domain, double c
     }
     out.start[i + 1] = static_cast<int>(out.j.size());
   }
-  reverse_by_search(out);
+  std::vector<int> cursor;
+  reverse_by_cursor(out, cursor);
 }
 
 }  // namespace fvpm

@@ -7,6 +7,7 @@
 // Periodic directions must be at least 3 cutoffs long (so every image pair is unique).
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "solver/domain.hpp"
@@ -24,6 +25,13 @@ struct NeighbourList {
 
 void find_neighbours(const Points& x, const Domain& domain, double cutoff, NeighbourList& out);
 
+// The cell list's arrays, kept by NeighbourCache from rebuild to rebuild (no new allocations and
+// page faults at each).
+struct CellListScratch {
+  std::vector<int> cell_of, cell_start, sorted, slot, fill, cursor;
+  std::vector<Vec2> xs;
+};
+
 // Verlet list: the same neighbour list as find_neighbours (same j in the same order), from a
 // list with the larger cutoff c + s built at reference positions x_ref and kept while every
 // particle is within s/2 of its reference position (then no pair can have come from beyond c + s
@@ -35,29 +43,37 @@ void find_neighbours(const Points& x, const Domain& domain, double cutoff, Neigh
 // d = xij = min_image(x_j - x_i) computed from the current positions, so the result depends on
 // x alone, not on when the list was last rebuilt (find_neighbours_brute_force gives the same
 // numbers bit for bit). Throws std::invalid_argument as find_neighbours does. The reverse
-// entries come from the wide list's (found once per rebuild) through the map wide -> filtered
-// entry, with no search per call: the filter keeps a pair in both directions or in neither,
-// because min_image(-d) = -min_image(d) exactly.
+// entries come from the wide list's (found once per rebuild) through the place of every wide
+// entry in its particle's filtered list, with no search per call: the filter keeps a pair in both
+// directions or in neither, because min_image(-d) = -min_image(d) exactly.
+//
+// The filter: a pair closer than c - s at the rebuild is within c until the next one (each end
+// moves by less than s/2), so only the wide entries that were beyond c - s ("unsure", about a
+// third) are measured for the counts; the kept entries are measured once more, for their d.
 class NeighbourCache {
  public:
   explicit NeighbourCache(double skin_fraction = 0.1) : skin_fraction_(skin_fraction) {}
   void find(const Points& x, const Domain& domain, double cutoff, NeighbourList& out);
   long rebuilds() const { return rebuilds_; }
+  long calls() const { return calls_; }
   // Per particle: 1 if its list (the j) may differ from the previous call's (always after a
   // rebuild), 0 if it is the same.
   const std::vector<char>& changed() const { return changed_; }
   // The wide list's CSR offsets (size N+1), fixed between rebuilds: slots per particle for data
   // kept from call to call (the geometry's event orders).
   const std::vector<int>& wide_offsets() const { return wide_.start; }
-  long calls() const { return calls_; }
 
  private:
   bool valid_for(const Points& x, const Domain& domain, double cutoff) const;
+  void rebuild(const Points& x, const Domain& domain, double cutoff);
   double skin_fraction_;
-  NeighbourList wide_;  // neighbours within cutoff_ + skin_ at x_ref_ (j, rev; xij released)
-  std::vector<int> kept_;   // filtered entry of every wide_ entry (-1: beyond the cutoff)
-  std::vector<int> source_; // wide_ entry of every filtered entry
+  NeighbourList wide_;               // neighbours within cutoff_ + skin_ at x_ref_ (j, rev; no xij)
+  std::vector<std::uint8_t> keep_;   // per wide entry: within the cutoff (fixed 1 for the sure ones)
+  std::vector<int> rank_;            // per wide entry: its place in its particle's filtered list, or -1
+  std::vector<int> kept_;            // per particle from wide_.start[i]: its kept wide entries
+  std::vector<int> unsure_start_, unsure_;  // per particle (CSR): the wide entries beyond c - s at the rebuild
   std::vector<char> changed_;
+  CellListScratch scratch_;
   Points x_ref_;
   double cutoff_ = -1.0, skin_ = 0.0;
   bool periodic_[kDim] = {false, false};
