@@ -608,16 +608,14 @@ void Geometry::particle(int i, const Points& x, const Domain& domain, const std:
   wall_vol_[i] = wall_pieces(nl_, k0, nn, R, xi, w.segs, w.skip, w.breaks, w.wsums, wall_tmp_[i]);
 }
 
-// The events' order: warm-started from the previous stage's order of particle i when its neighbour
-// list is the previous call's (the same events, moved a little: a few swaps), else from scratch;
-// both give the same order (solver/event_order.hpp). The order is kept for the next stage in i's
-// slot, 2 bytes per wide-list entry plus kOrderSlack for the wall crossings (an order that does not
-// fit, or has more than 255 events, is not kept).
+// The events' order: warm-started from the previous compute's order of particle i when its
+// neighbour list is the previous call's (the same events, moved a little: a few swaps), else from
+// scratch; both give the same order (solver/event_order.hpp). The order is kept for the next compute
+// in i's slot (an order that does not fit, or has more than 255 events, is not kept).
 void Geometry::sort_events(int i, Workspace& w) {
   const std::size_t n = w.ev.key.size();
-  const int* ws = neighbours_.wide_offsets().data();
-  std::uint8_t* slot = kept_order_.data() + 2 * std::size_t(ws[i]) + kOrderSlack * std::size_t(i);
-  const std::size_t cap = std::min<std::size_t>(255, 2 * std::size_t(ws[i + 1] - ws[i]) + kOrderSlack);
+  std::uint8_t* slot = kept_order_.data() + slot_start_[i];
+  const std::size_t cap = std::min<std::size_t>(255, slot_start_[i + 1] - slot_start_[i]);
   if (n > 0 && kept_n_[i] == n && !neighbours_.changed()[i]) {
     w.order.resize(n);
     int* order = w.order.data();
@@ -635,14 +633,30 @@ void Geometry::sort_events(int i, Workspace& w) {
   kept_n_[i] = static_cast<std::uint8_t>(n);
 }
 
-// The kept orders' slots follow the wide list's offsets, fixed between its rebuilds: new slots
-// (and no kept order) after a rebuild.
+// The kept orders' slots: 2 bytes per wide-list entry and kOrderSlack for the wall crossings,
+// sized anew at every rebuild of the Verlet list; the orders move into the new slots (a rebuild
+// changes the wide list, rarely the list within 2R: NeighbourCache::changed() says which).
 void Geometry::prepare_kept_orders(int N) {
   if (neighbours_.rebuilds() == kept_epoch_ && static_cast<int>(kept_n_.size()) == N) return;
   kept_epoch_ = neighbours_.rebuilds();
-  const std::size_t W = static_cast<std::size_t>(neighbours_.wide_offsets()[N]);
-  kept_order_.resize(2 * W + kOrderSlack * static_cast<std::size_t>(N));
-  kept_n_.assign(N, 0);
+  const int* ws = neighbours_.wide_offsets().data();
+  std::vector<std::size_t> start(N + 1);
+  start[0] = 0;
+  for (int i = 0; i < N; ++i) start[i + 1] = start[i] + 2 * std::size_t(ws[i + 1] - ws[i]) + kOrderSlack;
+  if (static_cast<int>(kept_n_.size()) != N) {
+    kept_order_.resize(start[N]);
+    kept_n_.assign(N, 0);
+  } else {
+    std::vector<std::uint8_t> moved(start[N]);
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < N; ++i) {
+      const std::size_t n = kept_n_[i];
+      if (n > start[i + 1] - start[i]) kept_n_[i] = 0;
+      else std::copy_n(kept_order_.data() + slot_start_[i], n, moved.data() + start[i]);
+    }
+    kept_order_.swap(moved);
+  }
+  slot_start_.swap(start);
 }
 
 void Geometry::gather_wall_entries() {

@@ -143,10 +143,11 @@ class Geometry {
   std::vector<double> wall_vol_; // wall-piece volume term
   std::vector<std::vector<WallEntry>> wall_tmp_;
   // The event order of every particle from the previous compute (the warm start of the next one's
-  // sort; geometry.cpp, sort_events): uint8 event indices in a slot per particle, and their count
-  // (0: none kept); valid for the wide list of the Verlet rebuild kept_epoch_.
+  // sort; geometry.cpp, sort_events): uint8 event indices in a slot per particle (slot_start_, sized
+  // for the wide list of the Verlet rebuild kept_epoch_), and their count (0: none kept).
   static constexpr std::size_t kOrderSlack = 8;
   std::vector<std::uint8_t> kept_order_;
+  std::vector<std::size_t> slot_start_;
   std::vector<std::uint8_t> kept_n_;
   long kept_epoch_ = -1;
 };

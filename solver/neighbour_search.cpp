@@ -219,7 +219,25 @@ bool NeighbourCache::valid_for(const Points& x, const Domain& domain, double cut
 // stay within c: each end moves by less than s/2 (1 - 5e-7) before the next rebuild, and the
 // margin 1e-9 covers the round-off of the two displacements, about 1e-16 L) and the others listed
 // as unsure.
+// A hash of particle i's filtered list from the wide list and the flags (the j in order).
+inline std::uint64_t list_hash(const int* j, const std::uint8_t* keep, int k0, int k1) {
+  std::uint64_t h = 0;
+  for (int k = k0; k < k1; ++k) {
+    const std::uint64_t g = h * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(j[k]) + 1;
+    h = keep[k] ? g : h;
+  }
+  return h;
+}
+
 void NeighbourCache::rebuild(const Points& x, const Domain& domain, double cutoff) {
+  const int N = static_cast<int>(x.cols());
+  // The lists before the rebuild, to tell afterwards which changed (when the particles are the same).
+  const bool same_particles = x_ref_.cols() == N && static_cast<int>(wide_.start.size()) == N + 1;
+  hash_.resize(same_particles ? N : 0);
+  if (same_particles) {
+#pragma omp parallel for schedule(static)
+    for (int i = 0; i < N; ++i) hash_[i] = list_hash(wide_.j.data(), keep_.data(), wide_.start[i], wide_.start[i + 1]);
+  }
   double skin = skin_fraction_ * cutoff;
   for (int c = 0; c < kDim; ++c)
     if (domain.periodic[c]) skin = std::max(0.0, std::min(skin, domain.period(c) / 3.0 - cutoff));
@@ -227,7 +245,6 @@ void NeighbourCache::rebuild(const Points& x, const Domain& domain, double cutof
   // throws for a periodic length below 3 cutoffs
   cell_list(x, domain, cutoff + skin, wide_, keep_,
             [sure2](const Vec2& d) { return static_cast<std::uint8_t>(d.squaredNorm() < sure2); }, scratch_);
-  const int N = static_cast<int>(x.cols());
   unsure_start_.assign(N + 1, 0);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < N; ++i) {
@@ -277,6 +294,8 @@ void NeighbourCache::find(const Points& x, const Domain& domain, double cutoff, 
       keep_[k] = keep;
     }
     const int k0 = wide_.start[i];
+    if (rebuilt)
+      changed = hash_.empty() || list_hash(wide_.j.data(), keep_.data(), k0, wide_.start[i + 1]) != hash_[i];
     int n = 0;
     for (int k = k0; k < wide_.start[i + 1]; ++k) {
       const int keep = keep_[k];

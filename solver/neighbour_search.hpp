@@ -56,8 +56,10 @@ class NeighbourCache {
   void find(const Points& x, const Domain& domain, double cutoff, NeighbourList& out);
   long rebuilds() const { return rebuilds_; }
   long calls() const { return calls_; }
-  // Per particle: 1 if its list (the j) may differ from the previous call's (always after a
-  // rebuild), 0 if it is the same.
+  // Per particle: 1 if its list (the j) differs from the previous call's, 0 if it is the same.
+  // Between rebuilds exact; across a rebuild from a hash of the lists (a collision would call a
+  // changed list the same: only for uses whose results do not depend on it, the geometry's warm
+  // start of its event sort).
   const std::vector<char>& changed() const { return changed_; }
   // The wide list's CSR offsets (size N+1), fixed between rebuilds: slots per particle for data
   // kept from call to call (the geometry's event orders).
@@ -73,6 +75,7 @@ class NeighbourCache {
   std::vector<int> kept_;            // per particle from wide_.start[i]: its kept wide entries
   std::vector<int> unsure_start_, unsure_;  // per particle (CSR): the wide entries beyond c - s at the rebuild
   std::vector<char> changed_;
+  std::vector<std::uint64_t> hash_;  // per particle: the hash of its list before a rebuild
   CellListScratch scratch_;
   Points x_ref_;
   double cutoff_ = -1.0, skin_ = 0.0;

@@ -257,20 +257,21 @@ TEST(NeighbourCache, EqualsTheBruteForceListBitForBitWhileParticlesMove) {
     fvpm::NeighbourCache cache;
     NeighbourList got, ref, prev;
     const int calls = 60;
-    long changed = 0, unchanged = 0;
+    long changed = 0, unchanged = 0, unchanged_at_rebuilds = 0;
     for (int c = 0; c < calls; ++c) {
       fvpm::find_neighbours_brute_force(x, dom, cutoff, ref);
       const long rebuilds = cache.rebuilds();
       cache.find(x, dom, cutoff, got);
-      // changed(): every list after a rebuild, else exactly the lists whose j differ from the
-      // previous call's.
+      // changed(): exactly the lists whose j differ from the previous call's, between rebuilds
+      // and across them (every list at the first call).
       ASSERT_EQ(cache.changed().size(), static_cast<std::size_t>(x.cols()));
+      const bool rebuilt = cache.rebuilds() > rebuilds;
       for (int i = 0; i < x.cols(); ++i) {
-        const bool differs = cache.rebuilds() > rebuilds ||
-                             !std::equal(ref.j.begin() + ref.start[i], ref.j.begin() + ref.start[i + 1],
-                                         prev.j.begin() + prev.start[i], prev.j.begin() + prev.start[i + 1]);
-        ASSERT_EQ(cache.changed()[i] != 0, differs) << "call " << c << ", particle " << i;
-        (differs ? changed : unchanged) += cache.rebuilds() == rebuilds;
+        const bool differs = c == 0 || !std::equal(ref.j.begin() + ref.start[i], ref.j.begin() + ref.start[i + 1],
+                                                   prev.j.begin() + prev.start[i], prev.j.begin() + prev.start[i + 1]);
+        ASSERT_EQ(cache.changed()[i] != 0, differs) << "call " << c << ", particle " << i << (rebuilt ? " (rebuilt)" : "");
+        if (c > 0) (differs ? changed : unchanged) += 1;
+        unchanged_at_rebuilds += c > 0 && rebuilt && !differs;
       }
       prev = ref;
       ASSERT_EQ(got.start, ref.start) << "call " << c;
@@ -286,6 +287,7 @@ TEST(NeighbourCache, EqualsTheBruteForceListBitForBitWhileParticlesMove) {
     EXPECT_LE(cache.rebuilds(), calls / 4 + 1);  // and the list is reused in between
     EXPECT_GT(changed, 0);        // between rebuilds some lists change
     EXPECT_GT(unchanged, changed);  // and most do not
+    EXPECT_GT(unchanged_at_rebuilds, 0);  // also across rebuilds
   }
 }
 
