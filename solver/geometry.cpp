@@ -520,6 +520,7 @@ struct Geometry::Workspace {
   std::vector<LocalSegment> segs;
   std::vector<double> breaks, wsums;
   int retests = 0, coincident = 0, max_neighbours = 0, warm = 0;
+  bool overflow = false;
 };
 
 void Geometry::compute(const Points& x, const Domain& domain, double R, bool compute_volume) {
@@ -540,7 +541,8 @@ void Geometry::compute_particles(const Points& x, const Domain& domain, double R
   const std::vector<Vec2> shifts = domain.image_shifts();
   walls_near_.build(domain, shifts, x, R);
   int retests = 0, coincident = 0, max_nb = 0, warm = 0;
-#pragma omp parallel reduction(+ : retests, coincident, warm) reduction(max : max_nb)
+  bool overflow = false;
+#pragma omp parallel reduction(+ : retests, coincident, warm) reduction(max : max_nb) reduction(|| : overflow)
   {
     Workspace w;
 #pragma omp for schedule(dynamic, 64)
@@ -557,12 +559,14 @@ void Geometry::compute_particles(const Points& x, const Domain& domain, double R
     retests += w.retests;
     coincident += w.coincident;
     warm += w.warm;
+    overflow = overflow || w.overflow;
     max_nb = std::max(max_nb, w.max_neighbours);
   }
   stats_.degenerate_retests = retests;
   stats_.coincident_pairs = coincident;
   stats_.max_neighbours = max_nb;
   stats_.warm_sorts = warm;
+  slot_overflow_ = slot_overflow_ || overflow;
 
   gather_wall_entries();
   if (compute_volume) volumes_from_arcs();
@@ -627,36 +631,27 @@ void Geometry::sort_events(int i, Workspace& w) {
   }
   if (n > cap) {
     kept_n_[i] = 0;
+    w.overflow |= n <= 255;  // a larger slot would hold it
     return;
   }
   for (std::size_t e = 0; e < n; ++e) slot[e] = static_cast<std::uint8_t>(w.order[e]);
   kept_n_[i] = static_cast<std::uint8_t>(n);
 }
 
-// The kept orders' slots: 2 bytes per wide-list entry and kOrderSlack for the wall crossings,
-// sized anew at every rebuild of the Verlet list; the orders move into the new slots (a rebuild
-// changes the wide list, rarely the list within 2R: NeighbourCache::changed() says which).
+// The kept orders' slots: 2 bytes per wide-list entry and kOrderSlack for the wall crossings, laid
+// out at a Verlet rebuild and kept (with the orders in them) over the following rebuilds while every
+// order fits; laid out anew, at the next rebuild, after one did not (the neighbour counts grew).
 void Geometry::prepare_kept_orders(int N) {
   if (neighbours_.rebuilds() == kept_epoch_ && static_cast<int>(kept_n_.size()) == N) return;
   kept_epoch_ = neighbours_.rebuilds();
+  if (static_cast<int>(kept_n_.size()) == N && !slot_overflow_) return;
   const int* ws = neighbours_.wide_offsets().data();
-  std::vector<std::size_t> start(N + 1);
-  start[0] = 0;
-  for (int i = 0; i < N; ++i) start[i + 1] = start[i] + 2 * std::size_t(ws[i + 1] - ws[i]) + kOrderSlack;
-  if (static_cast<int>(kept_n_.size()) != N) {
-    kept_order_.resize(start[N]);
-    kept_n_.assign(N, 0);
-  } else {
-    std::vector<std::uint8_t> moved(start[N]);
-#pragma omp parallel for schedule(static)
-    for (int i = 0; i < N; ++i) {
-      const std::size_t n = kept_n_[i];
-      if (n > start[i + 1] - start[i]) kept_n_[i] = 0;
-      else std::copy_n(kept_order_.data() + slot_start_[i], n, moved.data() + start[i]);
-    }
-    kept_order_.swap(moved);
-  }
-  slot_start_.swap(start);
+  slot_start_.resize(N + 1);
+  slot_start_[0] = 0;
+  for (int i = 0; i < N; ++i) slot_start_[i + 1] = slot_start_[i] + 2 * std::size_t(ws[i + 1] - ws[i]) + kOrderSlack;
+  kept_order_.resize(slot_start_[N]);
+  kept_n_.assign(N, 0);
+  slot_overflow_ = false;
 }
 
 void Geometry::gather_wall_entries() {

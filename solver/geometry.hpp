@@ -144,12 +144,14 @@ class Geometry {
   std::vector<std::vector<WallEntry>> wall_tmp_;
   // The event order of every particle from the previous compute (the warm start of the next one's
   // sort; geometry.cpp, sort_events): uint8 event indices in a slot per particle (slot_start_, sized
-  // for the wide list of the Verlet rebuild kept_epoch_), and their count (0: none kept).
+  // from the wide list at a Verlet rebuild; slot_overflow_: an order did not fit), and their count
+  // (0: none kept). kept_epoch_: the rebuild count of the last compute.
   static constexpr std::size_t kOrderSlack = 8;
   std::vector<std::uint8_t> kept_order_;
   std::vector<std::size_t> slot_start_;
   std::vector<std::uint8_t> kept_n_;
   long kept_epoch_ = -1;
+  bool slot_overflow_ = false;
 };
 
 }  // namespace fvpm
