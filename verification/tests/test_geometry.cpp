@@ -29,6 +29,7 @@
 #include <utility>
 #include <vector>
 
+#include "solver/event_order.hpp"
 #include "solver/geometry.hpp"
 
 using fvpm::Domain;
@@ -1281,8 +1282,6 @@ TEST(GeometryActive, ActiveParticlesEqualTheFullComputeExactly) {
 
 // =============================================================================================
 // 11. The event order warm-started from the previous compute (solver/event_order.hpp)
-
-#include "solver/event_order.hpp"
 
 namespace {
 
