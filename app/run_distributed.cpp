@@ -66,7 +66,8 @@ void report_distribution(const Solver& s, parallel::Communicator& comm, bool qui
     std::printf("fvpm: narrow halo (2R + skin; the ghosts' A_ji, transport velocity and gradients exchanged)\n");
   else
     std::printf("fvpm: wide halo (3 x 2R + skin, redundant kernels on the ghosts%s)\n",
-                s.narrow_halo_possible() ? "" : "; a free surface: the narrow halo does not classify free surfaces");
+                s.narrow_halo_possible() ? ""
+                                         : "; the narrow halo classifies no free surfaces and applies no pair standoff");
   std::printf("fvpm: %d MPI ranks: %.0f owned + %.0f ghosts per rank on average (ghost fraction %.2f), %ld halo rebuilds; "
               "kernels %.3g s on the busiest rank, %.3g s on average, halo exchanges %.3g s and rebuilds %.3g s "
               "on average, of %.3g s\n",

@@ -242,6 +242,8 @@ void append_conservation(const Solver& s, std::vector<double> geometric_volume, 
                             {"wall_penetration", dg.max_penetration},
                             {"corner_coverage", corner_coverage(s)},
                         });
+  // Only with the pair standoff on: the series of runs without it keep their columns.
+  if (s.options().pair_standoff > 0.0) out.push_back({"standoff_pairs", double(dg.standoff_pairs)});
 }
 
 // <line>_rms and <line>_max: a probe line's profile (units of L and U) against its reference

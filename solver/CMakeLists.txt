@@ -10,6 +10,7 @@ add_library(fvpm_solver
   fluxes.cpp
   solver.cpp
   solver_distributed.cpp
+  pair_standoff.cpp
   narrow_halo.cpp
   run_driver.cpp
   hdf5_file.cpp

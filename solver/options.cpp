@@ -25,6 +25,7 @@ SolverOptions read_solver_options(const Config& cfg) {
   o.min_spacing_stop = cfg.get_double_in("numerics.min_spacing_stop", 0.0, 1.0, o.min_spacing_stop);
   o.wall_penetration_stop = cfg.get_double_in("numerics.wall_penetration_stop", 0.0, 10.0, o.wall_penetration_stop);
   o.wall_standoff = cfg.get_double_in("numerics.wall_standoff", 0.0, 2.0, o.wall_standoff);
+  o.pair_standoff = cfg.get_double_in("numerics.pair_standoff", 0.0, 1.0, o.pair_standoff);
   o.body_force = cfg.get_enum("numerics.body_force",
                               {{"well_balanced", BodyForceForm::well_balanced}, {"plain", BodyForceForm::plain}},
                               o.body_force);

@@ -37,6 +37,11 @@ struct SolverOptions {
   // dam-break front, pressure ~ 0) carries centres through walls, because the top-hat volume and so
   // the pressure barely react to a centre approaching a wall (docs/numerics.md, "Sources").
   double wall_standoff = 0.25;
+  // Pair standoff (in dx; 0 = off): for a pair closer than this whose transport velocities close,
+  // the closing component along x_ij is removed, half from each (the pair's mean transport
+  // velocity is kept); after the corrections and the wall standoff, which it respects
+  // (solver/pair_standoff.hpp, docs/numerics.md §8a). Off by default (docs/results.md).
+  double pair_standoff = 0.0;
   // In a case without a physical free surface, particles with a free-surface vector are the rim of a
   // numerical void. A few (a corner briefly uncovered) are logged as void events and tolerated;
   // more than this stops the run.

@@ -73,7 +73,7 @@ Solver::Solver(const Case& c, std::unique_ptr<TransportCorrection> correction, c
   surface_.assign(N, 0);
   update_primitives(state_);
   refresh();
-  max_delta_ = max_norm(delta_);  // the first step's bound: the correction at the initial state
+  max_delta_ = max_norm(delta_) + standoff_change_;  // the first step's bound: at the initial state
 }
 
 void Solver::primitives_of(const ParticleState& s, const Tait& tait, Primitives& prim) {
@@ -179,6 +179,9 @@ void Solver::evaluate(const ParticleState& s, double t, double dt, Rates* rates,
   correction_->compute(ctx, delta_);
   xdot_ = prim_.u + delta_;
   apply_wall_standoff(t);
+  const PairStandoffResult ps = apply_pair_standoff(geom_, domain_, t, xdot_, nullptr);
+  standoff_change_ = ps.max_change;
+  if (first_stage) diag_.standoff_pairs = ps.pairs;
   timers_.correction += seconds_since(t0);
 
   t0 = Clock::now();
@@ -194,6 +197,15 @@ void Solver::evaluate(const ParticleState& s, double t, double dt, Rates* rates,
 void Solver::apply_wall_standoff(double t) {
   cut_wallward(geom_, domain_, opt_.wall_standoff * dx_, xdot_,
                [&](const WallSegment& seg) { return walls_[seg.wall].motion_velocity(t); });
+}
+
+PairStandoffResult Solver::apply_pair_standoff(const Geometry& g, const Domain& domain, double t, Points& xdot,
+                                               const std::vector<char>* counted) {
+  if (opt_.pair_standoff <= 0.0) return {};
+  std::vector<Vec2> wall_velocity;
+  for (const WallProperties& w : walls_) wall_velocity.push_back(w.motion_velocity(t));
+  return pair_standoff_.apply(g, domain, opt_.pair_standoff * dx_, opt_.wall_standoff * dx_, wall_velocity, xdot,
+                              counted);
 }
 
 Health Solver::check(const ParticleState& s) const {
@@ -268,6 +280,7 @@ Health Solver::step(double dt_max) {
                                diag_.deepest_crossing.x(), diag_.deepest_crossing.y())};
   xdot1_ = xdot_;
   const double md1 = max_norm(delta_);
+  const double sc1 = standoff_change_;
 
   auto t0 = Clock::now();
   stage_.resize(N);
@@ -301,7 +314,7 @@ Health Solver::step(double dt_max) {
   move_walls(t_);
   dt_ = dt;
   ++steps_;
-  max_delta_ = std::max(md1, max_norm(delta_));
+  max_delta_ = std::max(md1, max_norm(delta_)) + std::max(sc1, standoff_change_);
   update_primitives(state_);
   return {};
 }

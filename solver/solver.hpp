@@ -14,6 +14,7 @@
 #include "solver/fluxes.hpp"
 #include "solver/geometry.hpp"
 #include "solver/options.hpp"
+#include "solver/pair_standoff.hpp"
 #include "solver/particles.hpp"
 
 namespace fvpm {
@@ -40,6 +41,7 @@ struct StepDiagnostics {
   double max_correction = 0.0; // max |delta| / U (last stage)
   double mean_correction = 0.0;
   double cap_fraction = 0.0;   // fraction of particles with |delta| at the cap
+  int standoff_pairs = 0;      // closing pairs closer than numerics.pair_standoff (first stage)
 };
 
 struct VoidEvent {
@@ -101,7 +103,8 @@ class Solver {
   double halo_width(HaloMode mode = HaloMode::wide) const;
   HaloMode halo_mode() const;
   // The narrow halo needs no surface classification beyond 2R: cases without a free surface.
-  bool narrow_halo_possible() const { return !free_surface_; }
+  // Nor the pair standoff (it would need the ghosts' transport velocity after it: another exchange).
+  bool narrow_halo_possible() const { return !free_surface_ && !(opt_.pair_standoff > 0.0); }
   static constexpr double kHaloSkin = 0.25;
   // Distributed: halo rebuilds (migrations) so far, and the particles of this rank's local set
   // that it does not own (each once: periodic images of a particle are one ghost).
@@ -136,7 +139,8 @@ class Solver {
   // if the particle count differs from the case's.
   void restore(RestartPoint point);
   // max |delta| entering stable_dt(): the larger of the last step's two stages (at the start, the
-  // correction at the initial state; after restore(), the stored value).
+  // correction at the initial state; after restore(), the stored value), plus the larger of the
+  // two stages' largest change by the pair standoff (0 when it does not act).
   double correction_speed_bound() const { return max_delta_; }
 
   double time() const { return t_; }
@@ -155,6 +159,7 @@ class Solver {
   const Timers& timers() const { return timers_; }
   const Tait& eos() const { return eos_; }
   const TransportCorrection& correction_method() const { return *correction_; }
+  const SolverOptions& options() const { return opt_; }
   double dx() const { return dx_; }
   double smoothing_length() const { return h_; }
   double reference_velocity() const { return U_; }
@@ -195,6 +200,10 @@ class Solver {
   Health check_voids(double t);
 
   void apply_wall_standoff(double t);  // numerics.wall_standoff on xdot_
+  // numerics.pair_standoff on xdot (after the wall standoff; solver/pair_standoff.hpp) of the
+  // particles of g; returns the largest change over the counted ones (nullptr: all).
+  PairStandoffResult apply_pair_standoff(const Geometry& g, const Domain& domain, double t, Points& xdot,
+                                         const std::vector<char>* counted);
   void move_walls(double t);  // displaces moving walls and drops removed ones (domain_.segments)
 
   Domain domain_;
@@ -231,6 +240,8 @@ class Solver {
   bool reuse_refresh_ = true;
   long reused_first_stages_ = 0;
   double max_delta_ = 0.0;
+  PairStandoff pair_standoff_;
+  double standoff_change_ = 0.0;  // max |xdot change| by the pair standoff at the last evaluation
   std::vector<VoidEvent> void_events_;
 };
 

@@ -57,6 +57,7 @@ struct Solver::Distributed {
   // index -> slot. Ghosts that are images of owned particles, or repeat another ghost's id
   // (several images), are left out: the minimum image finds every pair once.
   std::vector<int> source, own_slot;
+  std::vector<char> is_owned;  // per slot: owned (the pair standoff counts their pairs and changes)
   ParticleState ghost;      // the halo's values (unshifted), before they are laid out
   std::unique_ptr<Geometry> geom;  // new at every rebuild (its Verlet list is of the old layout)
   Primitives prim;
@@ -85,9 +86,13 @@ void Solver::Distributed::layout() {
   const int N = static_cast<int>(entries.size());
   source.resize(N);
   own_slot.resize(n);
+  is_owned.assign(N, 0);
   for (int k = 0; k < N; ++k) {
     source[k] = entries[k].second;
-    if (source[k] >= 0) own_slot[source[k]] = k;
+    if (source[k] >= 0) {
+      own_slot[source[k]] = k;
+      is_owned[k] = 1;
+    }
   }
   loc.resize(N);
   if (narrow) narrow->layout(source, ids, dd.halo(), comm->rank());
@@ -129,7 +134,9 @@ Solver::~Solver() = default;
 void Solver::DistributedDeleter::operator()(Distributed* d) const { delete d; }
 
 double Solver::halo_width(HaloMode mode) const {
-  return ((mode == HaloMode::narrow ? 1.0 : 3.0) + kHaloSkin) * 2.0 * (2.0 * h_);
+  // The pair standoff's passes reach kPasses r_s further (each pass reads the neighbours' last values).
+  const double standoff = PairStandoff::kPasses * opt_.pair_standoff * dx_;
+  return ((mode == HaloMode::narrow ? 1.0 : 3.0) + kHaloSkin) * 2.0 * (2.0 * h_) + standoff;
 }
 HaloMode Solver::halo_mode() const { return dist_ && dist_->narrow ? HaloMode::narrow : HaloMode::wide; }
 long Solver::halo_rebuilds() const { return dist_ ? dist_->rebuilds : 0; }
@@ -139,8 +146,12 @@ int Solver::owned() const { return dist_ ? dist_->owned() : size(); }
 
 void Solver::distribute(parallel::Communicator& comm, double width, HaloMode mode) {
   if (dist_) throw std::invalid_argument("Solver::distribute: already distributed");
-  if (mode == HaloMode::narrow && !narrow_halo_possible())
+  if (mode == HaloMode::narrow && free_surface_)
     throw std::invalid_argument("Solver::distribute: the narrow halo does not classify free surfaces (use the wide halo)");
+  if (mode == HaloMode::narrow && opt_.pair_standoff > 0.0)
+    throw std::invalid_argument(
+        "Solver::distribute: the narrow halo does not exchange the ghosts' transport velocity after the pair standoff "
+        "(numerics.pair_standoff; use the wide halo)");
   // Also a run under way or restored (fvpm resume): what the distributed step needs of the past,
   // t, dt, the correction-speed bound and the void events, stays in the solver, and the id-ordered
   // layout depends only on the positions. refresh_distributed() puts particle `id` at index id, as
@@ -335,6 +346,14 @@ void Solver::evaluate_local(double t, double dt, Rates* rates, bool first_stage)
   d.xdot = d.prim.u + d.delta;
   cut_wallward(*d.geom, d.local, opt_.wall_standoff * dx_, d.xdot,
                [&](const WallSegment& seg) { return walls_[seg.wall].motion_velocity(t); });
+  if (opt_.pair_standoff > 0.0) {  // on the whole local set, as the serial run (the wide halo reaches far enough)
+    const PairStandoffResult ps = apply_pair_standoff(*d.geom, d.local, t, d.xdot, &d.is_owned);
+    double v[2] = {ps.max_change, double(ps.pairs)};
+    d.comm->max(std::span<double>(&v[0], 1));
+    d.comm->sum(std::span<double>(&v[1], 1));
+    standoff_change_ = v[0];
+    if (first_stage) diag_.standoff_pairs = static_cast<int>(v[1]);
+  }
   timers_.correction += seconds_since(t0);
 
   t0 = Clock::now();
@@ -420,6 +439,7 @@ Health Solver::step_distributed(double dt_max) {
     md1 = std::max(md1, d.delta.col(d.own_slot[o]).squaredNorm());
   }
   md1 = std::sqrt(md1);
+  const double sc1 = standoff_change_;  // global (evaluate_local)
 
   auto t0 = Clock::now();
   d.stage.resize(n);
@@ -457,7 +477,7 @@ Health Solver::step_distributed(double dt_max) {
   ++steps_;
   double md = std::max(md1, std::sqrt(md2));
   d.comm->max(std::span<double>(&md, 1));
-  max_delta_ = md;
+  max_delta_ = md + std::max(sc1, standoff_change_);
   primitives_of(d.own, eos_, d.own_prim);
   return {};
 }

@@ -17,21 +17,27 @@
 
 namespace fvpm {
 
-// wall_velocity(const WallSegment&) -> Vec2: the velocity w_b of the segment (zero for the filter).
+// The cut for particle i alone (also used by the pair standoff, solver/pair_standoff.hpp, on the
+// particles it changed). wall_velocity(const WallSegment&) -> Vec2: the velocity w_b of the
+// segment (zero for the filter).
+template <class WallVelocity>
+void cut_wallward_at(const Geometry& g, const Domain& domain, double distance, int i, Points& v,
+                     WallVelocity&& wall_velocity) {
+  for (const WallEntry& we : g.wall_entries(i)) {
+    if (we.distance >= distance) continue;
+    const WallSegment& seg = domain.segments[we.segment];
+    const Vec2 n = seg.normal();
+    const double vn = (Vec2(v.col(i)) - wall_velocity(seg)).dot(n);
+    if (vn > 0.0) v.col(i) -= vn * n;
+  }
+}
+
 template <class WallVelocity>
 void cut_wallward(const Geometry& g, const Domain& domain, double distance, Points& v, WallVelocity&& wall_velocity) {
   if (distance <= 0.0) return;
   const int N = static_cast<int>(v.cols());
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < N; ++i) {
-    for (const WallEntry& we : g.wall_entries(i)) {
-      if (we.distance >= distance) continue;
-      const WallSegment& seg = domain.segments[we.segment];
-      const Vec2 n = seg.normal();
-      const double vn = (Vec2(v.col(i)) - wall_velocity(seg)).dot(n);
-      if (vn > 0.0) v.col(i) -= vn * n;
-    }
-  }
+  for (int i = 0; i < N; ++i) cut_wallward_at(g, domain, distance, i, v, wall_velocity);
 }
 
 }  // namespace fvpm

@@ -78,6 +78,7 @@ void expect_distributed_equals_serial(const std::function<Simulation()>& load, i
   EXPECT_EQ(s.diagnostics().wall_crossings, a.diagnostics().wall_crossings);
   EXPECT_EQ(s.diagnostics().surface_particles, a.diagnostics().surface_particles);
   EXPECT_EQ(s.diagnostics().guard_activations, a.diagnostics().guard_activations);
+  EXPECT_EQ(s.diagnostics().standoff_pairs, a.diagnostics().standoff_pairs);
 }
 
 TEST(DistributedSolver, OneProcessEqualsTheSerialSolverExactly) {
@@ -113,6 +114,18 @@ TEST(DistributedSolver, NarrowHaloOnOneProcessEqualsTheSerialSolverExactly) {
                                {"discretisation.nx=20", "correction.type=oger"});
       },
       20, false, HaloMode::narrow);
+}
+
+// The pair standoff acting on many pairs (r_s = 0.9 dx in the jittered Taylor-Green flow) on the
+// wide halo's path; the narrow halo refuses it (it would need the ghosts' xdot after it).
+TEST(DistributedSolver, OneProcessWithThePairStandoffEqualsTheSerialSolverExactly) {
+  expect_distributed_equals_serial(
+      [] { return load_simulation_from_string(kTaylorGreen, "tg.toml", {"numerics.pair_standoff=0.9"}); }, 20, true);
+  Simulation tg = load_simulation_from_string(kTaylorGreen, "tg.toml", {"numerics.pair_standoff=0.9"});
+  EXPECT_FALSE(tg.solver->narrow_halo_possible());
+  parallel::SerialCommunicator one;
+  EXPECT_THROW(tg.solver->distribute(one, tg.solver->halo_width(HaloMode::narrow), HaloMode::narrow),
+               std::invalid_argument);
 }
 
 // The narrow halo does not classify free surfaces: refused for the dam break.
